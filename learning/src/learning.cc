@@ -1,0 +1,2 @@
+// Gaussian-process regression lives here (see include/riskmpc/learning/).
+namespace riskmpc {}

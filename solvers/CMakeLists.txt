@@ -1,0 +1,7 @@
+riskmpc_add_module(solvers
+  SOURCES
+    src/nlp_solver.cc
+  DEPS riskmpc::risk)
+if(RISKMPC_WITH_IPOPT)
+  target_compile_definitions(riskmpc_solvers PUBLIC RISKMPC_WITH_IPOPT=1)
+endif()

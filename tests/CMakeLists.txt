@@ -1,0 +1,5 @@
+foreach(module core learning propagation risk solvers)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
