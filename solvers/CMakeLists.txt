@@ -1,5 +1,6 @@
 riskmpc_add_module(solvers
   SOURCES
+    src/methods.cc
     src/nlp_solver.cc
   DEPS riskmpc::risk)
 if(RISKMPC_WITH_IPOPT)

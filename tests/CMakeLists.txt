@@ -1,4 +1,4 @@
-foreach(module core learning propagation risk solvers)
+foreach(module core learning propagation risk solvers bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
