@@ -1,27 +1,127 @@
 #include "riskmpc/solvers/methods.h"
 
+#include <algorithm>
+#include <sstream>
+
 #include "riskmpc/core/path_follower.h"
+#include "riskmpc/propagation/propagator.h"
+#include "riskmpc/risk/risk_measure.h"
+#include "riskmpc/solvers/mpc_controller.h"
+#include "riskmpc/solvers/nlp_solver.h"
 
 namespace riskmpc {
+namespace {
 
-std::vector<std::string> PresetNames() { return {"path-follower"}; }
+struct Preset {
+  const char* name;
+  const char* propagation;
+  const char* risk;
+  bool learning;
+};
+
+// The paper's four methods (Sec. V-A), all solved with ceres_al by default.
+constexpr Preset kPresets[] = {
+    {"vanilla-mpc", "ut", "mean", false},
+    {"mean-mpc", "ut", "mean", true},
+    {"cvar-mpc", "ut", "cvar_moment", true},
+    {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
+};
+constexpr const char* kDefaultSolver = "ceres_al";
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+bool Known(const std::vector<std::string>& names, const std::string& n) {
+  return std::find(names.begin(), names.end(), n) != names.end();
+}
+
+}  // namespace
+
+std::vector<std::string> PresetNames() {
+  std::vector<std::string> names;
+  for (const Preset& p : kPresets) names.push_back(p.name);
+  names.push_back("path-follower");
+  return names;
+}
 
 bool ParseMethod(const std::string& text, MethodSpec* spec, std::string* error) {
+  *spec = MethodSpec();
+  spec->name = text;
   if (text == "path-follower") {
-    *spec = MethodSpec();
-    spec->name = text;
     spec->learning = false;
     return true;
   }
-  if (error) *error = "unknown method '" + text + "'; known presets: path-follower";
-  return false;
+  // "preset" or "preset@solver".
+  std::string base = text, solver = kDefaultSolver;
+  const size_t at = text.find('@');
+  if (at != std::string::npos) {
+    base = text.substr(0, at);
+    solver = text.substr(at + 1);
+  }
+  for (const Preset& p : kPresets) {
+    if (base == p.name) {
+      spec->propagation = p.propagation;
+      spec->risk = p.risk;
+      spec->learning = p.learning;
+      spec->solver = solver;
+      if (!Known(NlpSolverNames(), solver)) {
+        if (error) *error = "unknown solver '" + solver + "' in method '" + text +
+                            "'; known: " + Join(NlpSolverNames());
+        return false;
+      }
+      return true;
+    }
+  }
+  // "propagation/risk/solver".
+  std::vector<std::string> parts;
+  std::stringstream ss(text);
+  for (std::string part; std::getline(ss, part, '/');) parts.push_back(part);
+  if (parts.size() != 3) {
+    if (error) {
+      *error = "unknown method '" + text + "'; a method is a preset (" +
+               Join(PresetNames()) + ", optionally preset@solver) or "
+               "propagation/risk/solver";
+    }
+    return false;
+  }
+  const struct {
+    const char* what;
+    std::vector<std::string> names;
+  } checks[] = {{"propagator", PropagatorNames()},
+                {"risk measure", RiskMeasureNames()},
+                {"solver", NlpSolverNames()}};
+  for (int i = 0; i < 3; ++i) {
+    if (!Known(checks[i].names, parts[i])) {
+      if (error) {
+        *error = "unknown " + std::string(checks[i].what) + " '" + parts[i] +
+                 "' in method '" + text + "'; known: " + Join(checks[i].names);
+      }
+      return false;
+    }
+  }
+  spec->propagation = parts[0];
+  spec->risk = parts[1];
+  spec->solver = parts[2];
+  spec->learning = true;
+  return true;
 }
 
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                              std::string* error) {
   if (spec.name == "path-follower") return std::make_unique<PathFollower>();
-  if (error) *error = "no controller for method '" + spec.name + "'";
-  return nullptr;
+  MpcController::Options o;
+  o.name = spec.name;
+  o.propagation = spec.propagation;
+  o.risk = spec.risk;
+  o.solver = spec.solver;
+  o.learning = spec.learning;
+  o.risk_options.epsilon = spec.epsilon;
+  o.risk_options.theta = spec.theta;
+  if (!o.IsValid(error)) return nullptr;
+  return std::make_unique<MpcController>(o);
 }
 
 }  // namespace riskmpc

@@ -1,0 +1,112 @@
+// The learning MPC controller of the paper's Algorithm 1, for any
+// propagation x risk x solver combination:
+//
+//   1. collect M transitions while a nominal MPC drives (nominal model,
+//      obstacle extrapolated at constant velocity, deterministic constraint:
+//      what the paper's code does before its window fills);
+//   2. when the window first fills, fit the GP hyperparameters (ego residual
+//      and obstacle motion), then slide the window by one transition per
+//      stage (O(M^2)); optional refits every `refit_every` stages;
+//   3. forecast each obstacle over the horizon outside the optimizer;
+//   4. solve the MPC problem warm-started from the shifted previous plan;
+//   5. apply u_0 if the solve is usable, else the documented fallback: the
+//      next input of the last accepted plan, else braking within the limits.
+//
+//   riskmpc::MpcController::Options options;   // dr-ut-mpc defaults
+//   riskmpc::MpcController controller(options);
+//   controller.Reset(scenario, &error);
+//   riskmpc::Input u = controller.Compute(history, &report);
+#ifndef RISKMPC_SOLVERS_MPC_CONTROLLER_H_
+#define RISKMPC_SOLVERS_MPC_CONTROLLER_H_
+
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "riskmpc/core/controller.h"
+#include "riskmpc/core/kinematic_bicycle.h"
+#include "riskmpc/core/reference_path.h"
+#include "riskmpc/core/safety_loss.h"
+#include "riskmpc/learning/gp_residual_model.h"
+#include "riskmpc/learning/gp_transition_model.h"
+#include "riskmpc/propagation/propagator.h"
+#include "riskmpc/risk/risk_measure.h"
+#include "riskmpc/solvers/mpc_problem.h"
+#include "riskmpc/solvers/nlp_solver.h"
+
+namespace riskmpc {
+
+class MpcController final : public Controller {
+ public:
+  struct Options {
+    std::string name = "dr-ut-mpc";
+    std::string propagation = "ut";
+    std::string risk = "dr_cvar_bound";
+    std::string solver = "ceres_al";
+    bool learning = true;   // false: nominal model only (Vanilla-MPC)
+    int window = 50;        // M, transitions in the GP windows
+    int refit_every = 0;    // re-learn hyperparameters every N stages; 0: once
+    // A plan whose constraint violation is at most this is applied [m^2 of
+    // safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m.
+    double accept_violation = 0.05;
+    PropagatorOptions propagator;
+    RiskOptions risk_options;
+    NlpSolverOptions solver_options = DefaultSolverOptions();
+    MpcProblemOptions problem;
+    KinematicBicycleParams nominal;
+    GpResidualModel::Options ego_gp;
+    GpTransitionModel::Options obstacle_gp;
+    bool IsValid(std::string* error) const;
+    static NlpSolverOptions DefaultSolverOptions();
+  };
+
+  explicit MpcController(Options options);
+  std::string name() const override { return options_.name; }
+  bool Reset(const Scenario& scenario, std::string* error) override;
+  Input Compute(const std::vector<Observation>& history,
+                StageReport* report) override;
+
+  bool learning_active() const { return learning_active_; }
+  const Options& options() const { return options_; }
+
+ private:
+  void Learn(const std::vector<Observation>& history, StageReport* report);
+  bool ForecastObstacles(const Observation& obs, bool learned,
+                         std::vector<ObstacleForecast>* out,
+                         std::string* error) const;
+  Input Fallback(const Observation& obs, StageReport* report);
+
+  Options options_;
+  KinematicBicycleModel nominal_;
+  std::unique_ptr<SafetyLoss> loss_;
+  std::unique_ptr<ReferencePath> reference_;
+  Scenario scenario_;
+  std::unique_ptr<Propagator> propagator_;
+  std::unique_ptr<Propagator> nominal_propagator_;
+  std::unique_ptr<RiskMeasure> risk_;
+  std::unique_ptr<RiskMeasure> nominal_risk_;
+  std::unique_ptr<NlpSolver> solver_;
+  std::unique_ptr<MpcProblem> problem_;
+  std::unique_ptr<MpcProblem> nominal_problem_;
+  std::unique_ptr<GpResidualModel> ego_gp_;
+  std::vector<std::unique_ptr<GpTransitionModel>> obstacle_gps_;
+
+  // Sliding windows (oldest first), kept for hyperparameter refits.
+  std::deque<Eigen::Matrix<double, 6, 1>> ego_inputs_;
+  std::deque<EgoState> ego_targets_;
+  std::vector<std::deque<ObstacleState>> obs_inputs_, obs_targets_;
+  bool learning_active_ = false;
+  int stages_since_fit_ = 0;
+
+  Eigen::VectorXd z_;           // last plan (decision variables)
+  bool have_plan_ = false;      // z_ was accepted
+  int plan_age_ = 0;            // stages since the plan was accepted
+  Eigen::MatrixX2d plan_controls_;
+  SolverWarmStart warm_;
+  std::vector<EgoState> last_means_;
+};
+
+}  // namespace riskmpc
+
+#endif  // RISKMPC_SOLVERS_MPC_CONTROLLER_H_

@@ -1,0 +1,383 @@
+#include "riskmpc/solvers/mpc_controller.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "riskmpc/core/geometry.h"
+#include "riskmpc/learning/gp_dataset.h"
+
+namespace riskmpc {
+namespace {
+
+// An obstacle that moves farther than this in one step has jumped (a
+// tracking fault or a new object): its learning window starts again.
+constexpr double kObstacleJump = 10.0;  // [m]
+
+bool AllFinite(const Observation& obs) {
+  if (!obs.ego.allFinite() || !obs.last_input.allFinite()) return false;
+  for (const ObstacleState& o : obs.obstacles) {
+    if (!o.allFinite()) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+NlpSolverOptions MpcController::Options::DefaultSolverOptions() {
+  NlpSolverOptions o;
+  o.max_iterations = 50;
+  o.max_time_seconds = 0.5;
+  return o;
+}
+
+bool MpcController::Options::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "MpcController::Options." + m;
+    return false;
+  };
+  if (window < 2) return fail("window (M) must be >= 2, got " + std::to_string(window));
+  if (refit_every < 0) return fail("refit_every must be >= 0");
+  if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
+  if (!propagator.IsValid(error) || !risk_options.IsValid(error) ||
+      !solver_options.IsValid(error) || !problem.IsValid(error) ||
+      !nominal.IsValid(error) || !ego_gp.IsValid(error) ||
+      !obstacle_gp.IsValid(error)) {
+    return false;
+  }
+  return true;
+}
+
+MpcController::MpcController(Options options)
+    : options_(std::move(options)), nominal_(options_.nominal) {}
+
+bool MpcController::Reset(const Scenario& scenario, std::string* error) {
+  if (!options_.IsValid(error)) return false;
+  scenario_ = scenario;
+  if (std::abs(scenario.ts - options_.nominal.ts) > 1e-12) {
+    if (error) {
+      *error = "scenario ts " + std::to_string(scenario.ts) +
+               " differs from the nominal model's " + std::to_string(options_.nominal.ts);
+    }
+    return false;
+  }
+  reference_ = std::make_unique<ReferencePath>(scenario);
+  if (reference_->path().empty()) {
+    if (error) *error = "the scenario's reference path is empty";
+    return false;
+  }
+  loss_ = std::make_unique<SafetyLoss>(scenario.SafetyRadius());
+  propagator_ = CreatePropagator(options_.propagation, options_.propagator, error);
+  if (!propagator_) return false;
+  // The nominal MPC (Vanilla-MPC, and Algorithm 1 before the window fills)
+  // propagates the nominal model alone: every propagator is exact there;
+  // the UT is used for it.
+  nominal_propagator_ = CreatePropagator("ut", options_.propagator, error);
+  if (!nominal_propagator_) return false;
+  risk_ = CreateRiskMeasure(options_.risk, options_.risk_options, error);
+  if (!risk_) return false;
+  nominal_risk_ = CreateRiskMeasure("mean", options_.risk_options, error);
+  if (!nominal_risk_) return false;
+  solver_ = CreateNlpSolver(options_.solver, options_.solver_options, error);
+  if (!solver_) return false;
+  MpcProblemOptions po = options_.problem;
+  po.lane_constraints = po.lane_constraints &&
+                        scenario.road.left_limit < 1e8 &&
+                        scenario.road.right_limit > -1e8;
+  problem_ = std::make_unique<MpcProblem>(*propagator_, *risk_, po);
+  nominal_problem_ = std::make_unique<MpcProblem>(*nominal_propagator_, *nominal_risk_, po);
+
+  GpResidualModel::Options ego = options_.ego_gp;
+  ego.gp.window_size = options_.window;
+  ego_gp_ = std::make_unique<GpResidualModel>(ego);
+  obstacle_gps_.clear();
+  ego_inputs_.clear();
+  ego_targets_.clear();
+  obs_inputs_.clear();
+  obs_targets_.clear();
+  learning_active_ = false;
+  stages_since_fit_ = 0;
+  z_.setZero(2 * po.horizon);
+  have_plan_ = false;
+  plan_age_ = 0;
+  warm_ = SolverWarmStart();
+  last_means_.clear();
+  return true;
+}
+
+void MpcController::Learn(const std::vector<Observation>& history,
+                          StageReport* report) {
+  const size_t t = history.size() - 1;
+  if (t < 1) return;
+  const Observation& prev = history[t - 1];
+  const Observation& cur = history[t];
+  if (!AllFinite(prev) || !AllFinite(cur)) return;
+  const int M = options_.window;
+
+  // Ego residual g = x(t) - f(x(t-1), u(t-1)).
+  Eigen::Matrix<double, 6, 1> xu;
+  xu << prev.ego, cur.last_input;
+  EgoState pred;
+  nominal_.Evaluate(xu.data(), pred.data(), nullptr);
+  EgoState g = cur.ego - pred;
+  g[kPhi] = WrapAngle(g[kPhi]);
+  ego_inputs_.push_back(xu);
+  ego_targets_.push_back(g);
+  if (static_cast<int>(ego_inputs_.size()) > M) {
+    ego_inputs_.pop_front();
+    ego_targets_.pop_front();
+  }
+
+  // Obstacle transitions; a change in the number of obstacles restarts.
+  const size_t nobs = cur.obstacles.size();
+  if (prev.obstacles.size() != nobs || obstacle_gps_.size() != nobs) {
+    obstacle_gps_.clear();
+    GpTransitionModel::Options o = options_.obstacle_gp;
+    o.gp.window_size = M;
+    for (size_t j = 0; j < nobs; ++j) {
+      obstacle_gps_.push_back(std::make_unique<GpTransitionModel>(o));
+    }
+    obs_inputs_.assign(nobs, {});
+    obs_targets_.assign(nobs, {});
+    learning_active_ = false;
+    if (prev.obstacles.size() != nobs) return;
+  }
+  const bool increments = options_.obstacle_gp.learn_increments;
+  std::vector<bool> pushed_obstacle(nobs, false);
+  for (size_t j = 0; j < nobs; ++j) {
+    const ObstacleState& a = prev.obstacles[j];
+    const ObstacleState& b = cur.obstacles[j];
+    if ((b.head<2>() - a.head<2>()).norm() > kObstacleJump) {
+      obs_inputs_[j].clear();
+      obs_targets_[j].clear();
+      GpTransitionModel::Options o = options_.obstacle_gp;
+      o.gp.window_size = M;
+      obstacle_gps_[j] = std::make_unique<GpTransitionModel>(o);
+      learning_active_ = false;
+      if (report) report->message += "obstacle " + std::to_string(j) + " jumped; ";
+      continue;
+    }
+    ObstacleState target = increments ? ObstacleState(b - a) : b;
+    if (increments) target[kPhi] = WrapAngle(target[kPhi]);
+    obs_inputs_[j].push_back(a);
+    obs_targets_[j].push_back(target);
+    pushed_obstacle[j] = true;
+    if (static_cast<int>(obs_inputs_[j].size()) > M) {
+      obs_inputs_[j].pop_front();
+      obs_targets_[j].pop_front();
+    }
+  }
+
+  const bool full = static_cast<int>(ego_inputs_.size()) == M &&
+                    std::all_of(obs_inputs_.begin(), obs_inputs_.end(),
+                                [M](const auto& d) { return static_cast<int>(d.size()) == M; });
+  if (!full) return;
+
+  auto fit_all = [&](bool learn_hyper) {
+    GpDataset ego;
+    ego.inputs.resize(M, 6);
+    ego.targets.resize(M, 4);
+    for (int i = 0; i < M; ++i) {
+      ego.inputs.row(i) = ego_inputs_[i].transpose();
+      ego.targets.row(i) = ego_targets_[i].transpose();
+    }
+    GpFitReport r;
+    if (!ego_gp_->Fit(ego, learn_hyper, &r)) {
+      if (report) report->message += "ego GP fit failed: " + r.message + "; ";
+      return false;
+    }
+    for (size_t j = 0; j < nobs; ++j) {
+      GpDataset d;
+      d.inputs.resize(M, 4);
+      d.targets.resize(M, 4);
+      for (int i = 0; i < M; ++i) {
+        d.inputs.row(i) = obs_inputs_[j][i].transpose();
+        d.targets.row(i) = obs_targets_[j][i].transpose();
+      }
+      if (!obstacle_gps_[j]->Fit(d, learn_hyper, &r)) {
+        if (report) report->message += "obstacle GP fit failed: " + r.message + "; ";
+        return false;
+      }
+    }
+    return true;
+  };
+
+  ++stages_since_fit_;
+  const bool refit = options_.refit_every > 0 && stages_since_fit_ >= options_.refit_every;
+  if (!learning_active_ || refit) {
+    // First fill (or a scheduled refit): learn the hyperparameters.
+    learning_active_ = fit_all(true);
+    stages_since_fit_ = 0;
+    return;
+  }
+  // Slide both windows by the newest transition (O(M^2) each).
+  GpFitReport r;
+  bool ok = ego_gp_->Push(xu.data(), g.data(), &r);
+  for (size_t j = 0; ok && j < nobs; ++j) {
+    if (!pushed_obstacle[j]) continue;
+    ok = obstacle_gps_[j]->Push(obs_inputs_[j].back().data(),
+                                obs_targets_[j].back().data(), &r);
+  }
+  if (!ok) {
+    // Fall back to a full refit at the current hyperparameters.
+    if (report) report->message += "window update failed (" + r.message + "), refitting; ";
+    learning_active_ = fit_all(false);
+  }
+}
+
+bool MpcController::ForecastObstacles(const Observation& obs, bool learned,
+                                      std::vector<ObstacleForecast>* out,
+                                      std::string* error) const {
+  const int K = options_.problem.horizon;
+  out->assign(obs.obstacles.size(), ObstacleForecast());
+  for (size_t j = 0; j < obs.obstacles.size(); ++j) {
+    const ObstacleState& xi = obs.obstacles[j];
+    ObstacleForecast& f = (*out)[j];
+    if (learned) {
+      if (!propagator_->ForecastObstacle(*obstacle_gps_[j], xi, K, &f, error)) {
+        return false;
+      }
+      continue;
+    }
+    // Constant-velocity extrapolation, no uncertainty.
+    f.means.resize(K + 1);
+    f.covariances.assign(K + 1, StateMatrix::Zero());
+    for (int k = 0; k <= K; ++k) {
+      const double d = k * scenario_.ts * xi[kV];
+      f.means[k] = xi;
+      f.means[k][kX] += d * std::cos(xi[kPhi]);
+      f.means[k][kY] += d * std::sin(xi[kPhi]);
+    }
+  }
+  return true;
+}
+
+Input MpcController::Fallback(const Observation& obs, StageReport* report) {
+  report->fallback = true;
+  const int K = options_.problem.horizon;
+  const Input prev = obs.last_input.allFinite() ? obs.last_input : Input::Zero();
+  if (have_plan_ && plan_age_ + 1 < K) {
+    ++plan_age_;
+    const Input u(plan_controls_(plan_age_, 0), plan_controls_(plan_age_, 1));
+    report->message += "fallback: previous plan, stage " + std::to_string(plan_age_);
+    return options_.problem.limits.Clamp(u, prev);
+  }
+  have_plan_ = false;
+  report->message += "fallback: braking";
+  return options_.problem.limits.Clamp(
+      Input(-options_.problem.limits.max_accel, prev[kSteer]), prev);
+}
+
+Input MpcController::Compute(const std::vector<Observation>& history,
+                             StageReport* report) {
+  StageReport local;
+  if (report == nullptr) report = &local;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Observation& obs = history.back();
+  const int K = options_.problem.horizon;
+  if (!AllFinite(obs)) {
+    report->message = "non-finite observation; ";
+    return Fallback(obs, report);
+  }
+  if (options_.learning) Learn(history, report);
+  const bool learned = options_.learning && learning_active_;
+  report->learning = learned;
+
+  std::string error;
+  MpcStage stage;
+  stage.propagation.nominal = &nominal_;
+  stage.propagation.residual = learned ? ego_gp_.get() : nullptr;
+  stage.propagation.loss = loss_.get();
+  stage.propagation.x0 = obs.ego;
+  stage.propagation.horizon = K;
+  if (!ForecastObstacles(obs, learned, &stage.propagation.obstacles, &error)) {
+    report->message += "obstacle forecast failed: " + error + "; ";
+    return Fallback(obs, report);
+  }
+  stage.reference = reference_->Horizon(obs.ego, K);
+  stage.previous_input = obs.last_input;
+  stage.right_limit = scenario_.road.right_limit;
+  stage.left_limit = scenario_.road.left_limit;
+  stage.lane_centres.resize(K + 1);
+  stage.lane_normals.resize(K + 1);
+  for (int k = 0; k <= K; ++k) {
+    // The corridor is linearised at the previous plan's means (shifted), or
+    // at the reference before there is a plan.
+    const Eigen::Vector2d at =
+        static_cast<int>(last_means_.size()) == K + 1
+            ? last_means_[std::min(k + 1, K)].head<2>()
+            : stage.reference[k].head<2>();
+    const Polyline::Projection p = reference_->path().Project(at);
+    stage.lane_centres[k] = p.point;
+    stage.lane_normals[k] = reference_->NormalAt(p.s);
+  }
+  MpcProblem& problem = learned ? *problem_ : *nominal_problem_;
+  if (!problem.SetStage(stage, &error)) {
+    report->message += error + "; ";
+    return Fallback(obs, report);
+  }
+
+  // Warm start: the previous plan shifted by one stage.
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(2 * K);
+  if (z_.size() == 2 * K) {
+    z.head(2 * K - 2) = z_.tail(2 * K - 2);
+    z.tail(2) = z_.tail(2);
+  }
+  if (warm_.multipliers.size() != problem.NumConstraints()) {
+    warm_ = SolverWarmStart();
+  }
+  const SolverSummary summary = solver_->Solve(problem, z.data(), &warm_);
+  report->iterations = summary.iterations;
+  report->termination = ToString(summary.termination);
+
+  // Re-evaluate at the returned plan for its violation, risk and means.
+  std::vector<double> c(problem.NumConstraints());
+  Eigen::VectorXd r(problem.NumResiduals());
+  const bool evaluated = z.allFinite() &&
+                         problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
+  double violation = 0.0;
+  for (double ci : c) violation = std::max(violation, ci);
+  report->max_violation = evaluated ? violation : summary.max_violation;
+  const bool usable = evaluated && summary.termination != SolverTermination::kFailed &&
+                      violation <= options_.accept_violation;
+  report->infeasible = evaluated && violation > options_.accept_violation;
+
+  Input u;
+  if (usable) {
+    z_ = z;
+    have_plan_ = true;
+    plan_age_ = 0;
+    problem.Controls(z.data(), &plan_controls_, nullptr);
+    u = Input(plan_controls_(0, 0), plan_controls_(0, 1));
+    u = options_.problem.limits.Clamp(u, obs.last_input);
+    last_means_.clear();
+    for (const StagePrediction& s : problem.last_propagation().stages) {
+      last_means_.push_back(s.mean);
+    }
+  } else {
+    if (z.allFinite()) z_ = z;  // still the best warm start there is
+    report->message += "solve not usable (" + summary.BriefReport() + "); ";
+    u = Fallback(obs, report);
+  }
+
+  // What the controller predicted, for logs and plots.
+  if (evaluated) {
+    for (const StagePrediction& s : problem.last_propagation().stages) {
+      report->predicted_ego.push_back(s.mean);
+    }
+    report->predicted_risk = problem.last_risk();
+  }
+  for (const ObstacleForecast& f : stage.propagation.obstacles) {
+    PredictedObstacle po;
+    for (size_t k = 0; k < f.means.size(); ++k) {
+      po.means.push_back(f.means[k].head<2>());
+      po.covariances.push_back(f.covariances[k].topLeftCorner<2, 2>());
+    }
+    report->predicted_obstacles.push_back(po);
+  }
+  report->solve_time_s = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - t0).count();
+  return u;
+}
+
+}  // namespace riskmpc
