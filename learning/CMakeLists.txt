@@ -1,4 +1,5 @@
 riskmpc_add_module(learning
   SOURCES
-    src/learning.cc
+    src/gaussian_process.cc
+    src/hyperparameter_fit.cc
   DEPS riskmpc::core)

@@ -1,0 +1,691 @@
+#include "riskmpc/learning/gaussian_process.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "rbf_internal.h"
+
+namespace riskmpc {
+
+using internal::Num;
+
+namespace {
+
+constexpr double kLog2Pi = 1.8378770664093453;
+
+// Kernel matrix of points (d x n, divided by lengthscales) without noise.
+void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
+  k->resize(n, n);
+  for (int b = 0; b < n; ++b) {
+    (*k)(b, b) = sf2;
+    for (int a = b + 1; a < n; ++a) {
+      const double v = sf2 * std::exp(-0.5 * (p.col(a) - p.col(b)).squaredNorm());
+      (*k)(a, b) = v;
+      (*k)(b, a) = v;
+    }
+  }
+}
+
+// One Givens sweep: L L^T + x x^T = L' L'^T, in place (lower, n x n block).
+template <typename Derived>
+void CholeskyRankOneUpdate(Eigen::MatrixBase<Derived>& l, double* x, int n) {
+  for (int k = 0; k < n; ++k) {
+    const double lkk = l(k, k);
+    const double r = std::hypot(lkk, x[k]);
+    const double c = r / lkk, s = x[k] / lkk;
+    l(k, k) = r;
+    for (int i = k + 1; i < n; ++i) {
+      l(i, k) = (l(i, k) + s * x[i]) / c;
+      x[i] = c * x[i] - s * l(i, k);
+    }
+  }
+}
+
+}  // namespace
+
+GpHyperparameters GpHyperparameters::Default(int input_dim, bool ard) {
+  GpHyperparameters h;
+  h.lengthscales = Vector::Ones(ard ? input_dim : 1);
+  return h;
+}
+
+Vector GpHyperparameters::ToLog() const {
+  const int l = static_cast<int>(lengthscales.size());
+  Vector theta(l + 2);
+  theta(0) = std::log(signal_variance);
+  for (int j = 0; j < l; ++j) theta(1 + j) = std::log(lengthscales(j));
+  theta(l + 1) = std::log(noise_variance);
+  return theta;
+}
+
+GpHyperparameters GpHyperparameters::FromLog(const Vector& theta) {
+  GpHyperparameters h;
+  const int l = static_cast<int>(theta.size()) - 2;
+  h.signal_variance = std::exp(theta(0));
+  h.lengthscales = theta.segment(1, l).array().exp();
+  h.noise_variance = std::exp(theta(l + 1));
+  return h;
+}
+
+bool GpHyperparameters::IsValid(int input_dim, std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "GpHyperparameters." + m;
+    return false;
+  };
+  if (!(signal_variance > 0.0) || !std::isfinite(signal_variance)) {
+    return fail("signal_variance must be finite and > 0, got " +
+                Num(signal_variance));
+  }
+  if (!(noise_variance > 0.0) || !std::isfinite(noise_variance)) {
+    return fail("noise_variance must be finite and > 0, got " +
+                Num(noise_variance));
+  }
+  if (lengthscales.size() != 1 && lengthscales.size() != input_dim) {
+    return fail("lengthscales must have 1 or " + std::to_string(input_dim) +
+                " entries, got " + std::to_string(lengthscales.size()));
+  }
+  for (int j = 0; j < lengthscales.size(); ++j) {
+    if (!(lengthscales(j) > 0.0) || !std::isfinite(lengthscales(j))) {
+      return fail("lengthscales(" + std::to_string(j) +
+                  ") must be finite and > 0, got " + Num(lengthscales(j)));
+    }
+  }
+  return true;
+}
+
+bool GaussianProcess::Options::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "GaussianProcess::Options." + m;
+    return false;
+  };
+  if (!(initial_jitter > 0.0) || !std::isfinite(initial_jitter)) {
+    return fail("initial_jitter must be > 0, got " + Num(initial_jitter));
+  }
+  if (!(max_jitter >= initial_jitter) || !std::isfinite(max_jitter)) {
+    return fail("max_jitter must be >= initial_jitter, got " +
+                Num(max_jitter));
+  }
+  if (window_size < 0 || window_size == 1) {
+    return fail("window_size must be 0 or >= 2, got " +
+                std::to_string(window_size));
+  }
+  return true;
+}
+
+GaussianProcess::GaussianProcess(const Options& options) : options_(options) {}
+
+bool GaussianProcess::Validate(const Matrix& X, const Matrix& Y,
+                               const std::vector<GpHyperparameters>& hyper,
+                               std::string* error) const {
+  std::string e;
+  if (!options_.IsValid(&e)) {
+    *error = e;
+    return false;
+  }
+  if (X.rows() == 0 || X.cols() == 0 || Y.cols() == 0) {
+    *error = "empty data: X is " + std::to_string(X.rows()) + " x " +
+             std::to_string(X.cols()) + ", Y is " + std::to_string(Y.rows()) +
+             " x " + std::to_string(Y.cols());
+    return false;
+  }
+  if (X.rows() != Y.rows()) {
+    *error = "mismatched dimensions: X has " + std::to_string(X.rows()) +
+             " rows but Y has " + std::to_string(Y.rows());
+    return false;
+  }
+  if (X.rows() < 2) {
+    *error = "M = " + std::to_string(X.rows()) +
+             " training points; a GP needs M >= 2";
+    return false;
+  }
+  if (options_.window_size != 0 && X.rows() > options_.window_size) {
+    *error = "M = " + std::to_string(X.rows()) +
+             " training points exceed Options.window_size = " +
+             std::to_string(options_.window_size);
+    return false;
+  }
+  if (!internal::AllFinite(X, "X", error)) return false;
+  if (!internal::AllFinite(Y, "Y", error)) return false;
+  if (hyper.empty() ||
+      (hyper.size() != 1 && static_cast<int>(hyper.size()) != Y.cols())) {
+    *error = "hyperparameters must have 1 or " + std::to_string(Y.cols()) +
+             " entries, got " + std::to_string(hyper.size());
+    return false;
+  }
+  if (hyper.size() > 1 && options_.share_hyperparameters) {
+    *error = std::to_string(hyper.size()) +
+             " hyperparameter sets given but "
+             "Options.share_hyperparameters is true (give one)";
+    return false;
+  }
+  for (size_t o = 0; o < hyper.size(); ++o) {
+    if (!hyper[o].IsValid(static_cast<int>(X.cols()), &e)) {
+      *error = "hyperparameters[" + std::to_string(o) + "]: " + e;
+      return false;
+    }
+  }
+  return true;
+}
+
+bool GaussianProcess::Fit(const Matrix& X, const Matrix& Y,
+                          const std::vector<GpHyperparameters>& hyperparameters,
+                          GpFitReport* report) {
+  GpFitReport local;
+  if (report == nullptr) report = &local;
+  *report = GpFitReport();
+  std::string error;
+  if (!Validate(X, Y, hyperparameters, &error)) {
+    report->message = error;
+    return false;
+  }
+  const int n = static_cast<int>(X.rows());
+  const int d = static_cast<int>(X.cols());
+  const int p = static_cast<int>(Y.cols());
+
+  // Standardisation; a constant column keeps scale 1 (dividing by ~0 would
+  // blow up), which is reported since it usually means an unexcited input.
+  Vector xm = Vector::Zero(d), xs = Vector::Ones(d);
+  Vector ym = Vector::Zero(p), ys = Vector::Ones(p);
+  auto stats = [&](const Matrix& a, int c, double* mean, double* scale) {
+    *mean = a.col(c).mean();
+    *scale = std::sqrt((a.col(c).array() - *mean).square().mean());
+    const double tol = 1e-12 * std::max(1.0, std::abs(*mean));
+    return *scale > tol;
+  };
+  for (int j = 0; j < d; ++j) {
+    double m, s;
+    if (!stats(X, j, &m, &s)) {
+      report->warnings.push_back("input column " + std::to_string(j) +
+                                 " is constant (" + Num(m) + ")");
+      s = 1.0;
+    }
+    if (options_.standardize_inputs) {
+      xm(j) = m;
+      xs(j) = s;
+    }
+  }
+  for (int o = 0; o < p; ++o) {
+    double m, s;
+    if (!stats(Y, o, &m, &s)) {
+      report->warnings.push_back("target column " + std::to_string(o) +
+                                 " is constant (" + Num(m) +
+                                 "): the GP predicts that constant");
+      s = 1.0;
+    }
+    if (options_.standardize_outputs) {
+      ym(o) = m;
+      ys(o) = s;
+    }
+  }
+  // Duplicate inputs make K + sn2 I worse conditioned (singular as sn2 -> 0);
+  // the jitter policy handles it, and it is reported.
+  int duplicates = 0;
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < a; ++b) {
+      if (X.row(a) == X.row(b)) {
+        ++duplicates;
+        break;
+      }
+    }
+  }
+  if (duplicates > 0) {
+    report->warnings.push_back(std::to_string(duplicates) +
+                               " duplicate input row(s)");
+  }
+
+  // Commit to the new data only once it validated; keep a copy to restore
+  // if factorisation fails.
+  GaussianProcess backup = *this;
+  input_dim_ = d;
+  output_dim_ = p;
+  num_points_ = n;
+  capacity_ = options_.window_size > 0 ? options_.window_size : n;
+  x_mean_ = xm;
+  x_scale_ = xs;
+  y_mean_ = ym;
+  y_scale_ = ys;
+  z_.resize(d, capacity_);
+  t_.resize(capacity_, p);
+  for (int i = 0; i < n; ++i) {
+    z_.col(i) = ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
+    t_.row(i) = ((Y.row(i).transpose() - ym).array() / ys.array()).transpose();
+  }
+  report->num_duplicate_inputs = duplicates;
+  if (!Factor(hyperparameters, report)) {
+    const GpFitReport failed = *report;
+    *this = std::move(backup);
+    *report = failed;
+    return false;
+  }
+  return true;
+}
+
+bool GaussianProcess::Refit(const std::vector<GpHyperparameters>& hyper,
+                            GpFitReport* report) {
+  GpFitReport local;
+  if (report == nullptr) report = &local;
+  *report = GpFitReport();
+  if (!fitted()) {
+    report->message = "Refit called before a successful Fit";
+    return false;
+  }
+  std::string error;
+  if (!Validate(StandardizedInputs(), StandardizedTargets(), hyper, &error)) {
+    report->message = error;
+    return false;
+  }
+  GaussianProcess backup = *this;
+  if (!Factor(hyper, report)) {
+    const GpFitReport failed = *report;
+    *this = std::move(backup);
+    *report = failed;
+    return false;
+  }
+  return true;
+}
+
+bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
+                             GpFitReport* report) {
+  const int n = num_points_, d = input_dim_, p = output_dim_;
+  hyper_.assign(p, hyper[0]);
+  for (int o = 0; o < p && hyper.size() > 1; ++o) hyper_[o] = hyper[o];
+  blocks_.clear();
+  const int num_blocks = options_.share_hyperparameters ? 1 : p;
+  blocks_.resize(num_blocks);
+  report->log_marginal_likelihood.assign(p, 0.0);
+  report->total_log_marginal_likelihood = 0.0;
+  for (int b = 0; b < num_blocks; ++b) {
+    Block& block = blocks_[b];
+    if (options_.share_hyperparameters) {
+      for (int o = 0; o < p; ++o) block.outputs.push_back(o);
+    } else {
+      block.outputs.push_back(b);
+    }
+    block.hyper = hyper_[block.outputs[0]];
+    const Vector& l = block.hyper.lengthscales;
+    block.inv_lengthscales =
+        l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
+                      : Vector((1.0 / l.array()).matrix());
+    block.points = Matrix::Zero(d, capacity_);
+    for (int i = 0; i < n; ++i) {
+      block.points.col(i) =
+          (z_.col(i).array() * block.inv_lengthscales.array()).matrix();
+    }
+    Matrix k;
+    KernelMatrix(block.points, n, block.hyper.signal_variance, &k);
+    k.diagonal().array() += block.hyper.noise_variance;
+    const double mean_diag = k.diagonal().mean();
+    double jitter = 0.0;
+    Eigen::LLT<Matrix> llt;
+    for (;;) {
+      Matrix kj = k;
+      kj.diagonal().array() += jitter;
+      llt.compute(kj);
+      if (llt.info() == Eigen::Success &&
+          (llt.matrixLLT().diagonal().array() > 0.0).all()) {
+        break;
+      }
+      jitter = jitter == 0.0 ? options_.initial_jitter * mean_diag
+                             : 10.0 * jitter;
+      if (jitter > options_.max_jitter * mean_diag) {
+        report->message =
+            "kernel matrix of output " + std::to_string(block.outputs[0]) +
+            " is not positive definite even with jitter " +
+            Num(options_.max_jitter) +
+            " * mean(diag K) (Options.max_jitter); try a larger "
+            "noise_variance or shorter lengthscales";
+        return false;
+      }
+    }
+    if (jitter > 0.0) {
+      report->warnings.push_back("jitter " + Num(jitter) +
+                                 " added to the kernel diagonal of output " +
+                                 std::to_string(block.outputs[0]));
+    }
+    block.jitter = jitter;
+    report->jitter = std::max(report->jitter, jitter);
+    block.factor = Matrix::Zero(capacity_, capacity_);
+    block.factor.topLeftCorner(n, n) = llt.matrixL();
+    const int q = static_cast<int>(block.outputs.size());
+    block.alpha = Matrix::Zero(capacity_, q);
+    for (int c = 0; c < q; ++c) {
+      block.alpha.col(c).head(n) = t_.col(block.outputs[c]).head(n);
+    }
+    llt.solveInPlace(block.alpha.topRows(n));
+    block.log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+    for (int c = 0; c < q; ++c) {
+      const int o = block.outputs[c];
+      const double fit = t_.col(o).head(n).dot(block.alpha.col(c).head(n));
+      report->log_marginal_likelihood[o] =
+          -0.5 * fit - 0.5 * block.log_det - 0.5 * n * kLog2Pi;
+      report->total_log_marginal_likelihood +=
+          report->log_marginal_likelihood[o];
+    }
+  }
+  report->success = true;
+  std::string joined;
+  for (const auto& w : report->warnings) joined += (joined.empty() ? "" : "; ") + w;
+  report->message = joined;
+  return true;
+}
+
+bool GaussianProcess::Slide(const double* x, const double* y,
+                            GpFitReport* report) {
+  GpFitReport local;
+  if (report == nullptr) report = &local;
+  *report = GpFitReport();
+  if (!fitted()) {
+    report->message = "Slide called before a successful Fit";
+    return false;
+  }
+  const int d = input_dim_, p = output_dim_;
+  for (int j = 0; j < d; ++j) {
+    if (!std::isfinite(x[j])) {
+      report->message = "x[" + std::to_string(j) + "] is " + Num(x[j]) +
+                        ": all data must be finite";
+      return false;
+    }
+  }
+  for (int o = 0; o < p; ++o) {
+    if (!std::isfinite(y[o])) {
+      report->message = "y[" + std::to_string(o) + "] is " + Num(y[o]) +
+                        ": all data must be finite";
+      return false;
+    }
+  }
+  const bool full = num_points_ == capacity_;
+  int n = num_points_;
+  if (full) {
+    // Drop the oldest point: shift the data and, per block, turn
+    // [l11 0; l21 L22] into chol(L22 L22^T + l21 l21^T).
+    const int m = n - 1;
+    for (int i = 0; i < m; ++i) {
+      z_.col(i) = z_.col(i + 1);
+      t_.row(i) = t_.row(i + 1);
+    }
+    for (Block& block : blocks_) {
+      for (int i = 0; i < m; ++i) block.points.col(i) = block.points.col(i + 1);
+      internal::Scratch scratch(m, 1);
+      double* l21 = scratch.vec(0);
+      for (int i = 0; i < m; ++i) l21[i] = block.factor(i + 1, 0);
+      for (int c = 0; c < m; ++c) {
+        for (int r = c; r < m; ++r) {
+          block.factor(r, c) = block.factor(r + 1, c + 1);
+        }
+      }
+      auto l22 = block.factor.topLeftCorner(m, m);
+      CholeskyRankOneUpdate(l22, l21, m);
+    }
+    n = m;
+  }
+  Vector z = ((Eigen::Map<const Vector>(x, d) - x_mean_).array() /
+              x_scale_.array())
+                 .matrix();
+  z_.col(n) = z;
+  for (int o = 0; o < p; ++o) t_(n, o) = (y[o] - y_mean_(o)) / y_scale_(o);
+  bool added = true;
+  for (Block& block : blocks_) {
+    block.points.col(n) =
+        (z.array() * block.inv_lengthscales.array()).matrix();
+    internal::Scratch scratch(n, 1);
+    double* kv = scratch.vec(0);
+    internal::RbfVector(block.points.col(n).data(), block.points, n,
+                        block.hyper.signal_variance, kv);
+    Eigen::Map<Vector> c(kv, n);
+    block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
+        .solveInPlace(c);
+    const double pivot2 = block.hyper.signal_variance +
+                          block.hyper.noise_variance + block.jitter -
+                          c.squaredNorm();
+    if (!(pivot2 > 0.0)) {
+      // Blocks already extended keep a valid factor of n points: give the
+      // new point up everywhere (the oldest stays dropped).
+      report->message =
+          "the new point makes the kernel matrix numerically singular "
+          "(pivot " + Num(pivot2) + "); it was not added; refit with more "
+          "jitter or noise";
+      added = false;
+      break;
+    }
+    block.factor.row(n).head(n) = c.transpose();
+    block.factor(n, n) = std::sqrt(pivot2);
+  }
+  num_points_ = added ? n + 1 : n;
+  n = num_points_;
+  report->log_marginal_likelihood.assign(p, 0.0);
+  for (Block& block : blocks_) {
+    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
+    for (size_t c = 0; c < block.outputs.size(); ++c) {
+      const int o = block.outputs[c];
+      block.alpha.col(c).head(n) = t_.col(o).head(n);
+      l.solveInPlace(block.alpha.col(c).head(n));
+      l.transpose().solveInPlace(block.alpha.col(c).head(n));
+    }
+    block.log_det = 2.0 * block.factor.diagonal().head(n).array().log().sum();
+    for (size_t c = 0; c < block.outputs.size(); ++c) {
+      const int o = block.outputs[c];
+      report->log_marginal_likelihood[o] =
+          -0.5 * t_.col(o).head(n).dot(block.alpha.col(c).head(n)) -
+          0.5 * block.log_det - 0.5 * n * kLog2Pi;
+      report->total_log_marginal_likelihood +=
+          report->log_marginal_likelihood[o];
+    }
+    report->jitter = std::max(report->jitter, block.jitter);
+  }
+  report->success = added;
+  return added;
+}
+
+Matrix GaussianProcess::StandardizedInputs() const {
+  return z_.leftCols(num_points_).transpose();
+}
+Matrix GaussianProcess::StandardizedTargets() const {
+  return t_.topRows(num_points_);
+}
+Matrix GaussianProcess::Inputs() const {
+  Matrix x = StandardizedInputs();
+  for (int j = 0; j < input_dim_; ++j) {
+    x.col(j) = (x.col(j).array() * x_scale_(j) + x_mean_(j)).matrix();
+  }
+  return x;
+}
+Matrix GaussianProcess::Targets() const {
+  Matrix y = StandardizedTargets();
+  for (int o = 0; o < output_dim_; ++o) {
+    y.col(o) = (y.col(o).array() * y_scale_(o) + y_mean_(o)).matrix();
+  }
+  return y;
+}
+
+double GaussianProcess::LogMarginalLikelihood() const {
+  double total = 0.0;
+  const int n = num_points_;
+  for (const Block& block : blocks_) {
+    for (size_t c = 0; c < block.outputs.size(); ++c) {
+      total += -0.5 * t_.col(block.outputs[c]).head(n).dot(
+                          block.alpha.col(c).head(n)) -
+               0.5 * block.log_det - 0.5 * n * kLog2Pi;
+    }
+  }
+  return total;
+}
+
+bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
+                              double* mean_jacobian,
+                              double* variance_jacobian) const {
+  if (!fitted()) return false;
+  const int d = input_dim_, n = num_points_;
+  constexpr int kMaxDim = 64;
+  if (d > kMaxDim) return false;
+  double z[kMaxDim], q[kMaxDim], g[kMaxDim];
+  for (int j = 0; j < d; ++j) {
+    if (!std::isfinite(x[j])) return false;
+    z[j] = (x[j] - x_mean_(j)) / x_scale_(j);
+  }
+  internal::Scratch scratch(n, 3);
+  double* k = scratch.vec(0);
+  double* v = scratch.vec(1);
+  double* c = scratch.vec(2);
+  for (const Block& block : blocks_) {
+    for (int j = 0; j < d; ++j) q[j] = z[j] * block.inv_lengthscales(j);
+    const double sf2 = block.hyper.signal_variance;
+    internal::RbfVector(q, block.points, n, sf2, k);
+    Eigen::Map<const Vector> kv(k, n);
+    const int num_out = static_cast<int>(block.outputs.size());
+    for (int a = 0; a < num_out; ++a) {
+      const int o = block.outputs[a];
+      const double* alpha = block.alpha.col(a).data();
+      if (mean != nullptr) {
+        mean[o] = y_mean_(o) +
+                  y_scale_(o) * kv.dot(Eigen::Map<const Vector>(alpha, n));
+      }
+      if (mean_jacobian != nullptr) {
+        for (int i = 0; i < n; ++i) c[i] = k[i] * alpha[i];
+        internal::RbfGradient(q, block.points, n, c, g);
+        for (int j = 0; j < d; ++j) {
+          mean_jacobian[o * d + j] =
+              y_scale_(o) * g[j] * block.inv_lengthscales(j) / x_scale_(j);
+        }
+      }
+    }
+    if (variance == nullptr && variance_jacobian == nullptr) continue;
+    Eigen::Map<Vector> vv(v, n);
+    vv = kv;
+    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
+    l.solveInPlace(vv);
+    double latent = sf2 - vv.squaredNorm();
+    if (latent < 0.0) latent = 0.0;  // round-off at the data
+    const double var = latent + (options_.variance == GpVariance::kWithNoise
+                                     ? block.hyper.noise_variance
+                                     : 0.0);
+    if (!std::isfinite(var)) return false;
+    if (variance_jacobian != nullptr) {
+      block.factor.topLeftCorner(n, n).transpose()
+          .triangularView<Eigen::Upper>()
+          .solveInPlace(vv);  // w = K^-1 k*
+      for (int i = 0; i < n; ++i) c[i] = k[i] * v[i];
+      internal::RbfGradient(q, block.points, n, c, g);
+    }
+    for (int a = 0; a < num_out; ++a) {
+      const int o = block.outputs[a];
+      const double s2 = y_scale_(o) * y_scale_(o);
+      if (variance != nullptr) variance[o] = s2 * var;
+      if (variance_jacobian != nullptr) {
+        for (int j = 0; j < d; ++j) {
+          variance_jacobian[o * d + j] =
+              -2.0 * s2 * g[j] * block.inv_lengthscales(j) / x_scale_(j);
+        }
+      }
+    }
+  }
+  return true;
+}
+
+bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
+                                   Matrix* variance) const {
+  if (!fitted() || X.cols() != input_dim_) return false;
+  const int b = static_cast<int>(X.rows()), n = num_points_, d = input_dim_;
+  if (!X.allFinite()) return false;
+  Matrix z = X.transpose();
+  for (int j = 0; j < d; ++j) {
+    z.row(j) = ((z.row(j).array() - x_mean_(j)) / x_scale_(j)).matrix();
+  }
+  if (mean) mean->resize(b, output_dim_);
+  if (variance) variance->resize(b, output_dim_);
+  Matrix ks(n, b), q(d, b);
+  for (const Block& block : blocks_) {
+    q = block.inv_lengthscales.asDiagonal() * z;
+    const double sf2 = block.hyper.signal_variance;
+    for (int c = 0; c < b; ++c) {
+      internal::RbfVector(q.col(c).data(), block.points, n, sf2,
+                          ks.col(c).data());
+    }
+    const int num_out = static_cast<int>(block.outputs.size());
+    if (mean) {
+      const Matrix m = ks.transpose() * block.alpha.topRows(n);
+      for (int a = 0; a < num_out; ++a) {
+        const int o = block.outputs[a];
+        mean->col(o) = (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+      }
+    }
+    if (variance) {
+      block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
+          .solveInPlace(ks);
+      Vector var = (sf2 - ks.colwise().squaredNorm().array()).max(0.0);
+      if (options_.variance == GpVariance::kWithNoise) {
+        var.array() += block.hyper.noise_variance;
+      }
+      for (int a = 0; a < num_out; ++a) {
+        const int o = block.outputs[a];
+        variance->col(o) = var * (y_scale_(o) * y_scale_(o));
+      }
+    }
+  }
+  return true;
+}
+
+bool GpLogMarginalLikelihood(const Matrix& Z, const Matrix& Y,
+                             const GpHyperparameters& hyper, double* value,
+                             Vector* gradient, std::string* error) {
+  const int n = static_cast<int>(Z.rows()), d = static_cast<int>(Z.cols());
+  const int p = static_cast<int>(Y.cols());
+  std::string e;
+  if (!hyper.IsValid(d, &e)) {
+    if (error) *error = e;
+    return false;
+  }
+  if (Y.rows() != n || n == 0) {
+    if (error) {
+      *error = "mismatched dimensions: Z has " + std::to_string(n) +
+               " rows, Y has " + std::to_string(Y.rows());
+    }
+    return false;
+  }
+  const Vector& l = hyper.lengthscales;
+  const bool ard = l.size() == d;
+  Matrix p_scaled(d, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < d; ++j) p_scaled(j, i) = Z(i, j) / l(ard ? j : 0);
+  }
+  Matrix kf;
+  KernelMatrix(p_scaled, n, hyper.signal_variance, &kf);
+  Matrix k = kf;
+  k.diagonal().array() += hyper.noise_variance;
+  Eigen::LLT<Matrix> llt(k);
+  if (llt.info() != Eigen::Success) {
+    if (error) *error = "K + sn2 I is not positive definite";
+    return false;
+  }
+  const Matrix alpha = llt.solve(Y);
+  const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+  *value = -0.5 * Y.cwiseProduct(alpha).sum() - 0.5 * p * log_det -
+           0.5 * p * n * kLog2Pi;
+  if (!std::isfinite(*value)) {
+    if (error) *error = "log marginal likelihood is not finite";
+    return false;
+  }
+  if (gradient == nullptr) return true;
+  // dLML/dtheta = 0.5 tr((alpha alpha^T - p K^-1) dK/dtheta).
+  Matrix inner = alpha * alpha.transpose();
+  inner -= p * llt.solve(Matrix::Identity(n, n));
+  const int num_l = static_cast<int>(l.size());
+  gradient->setZero(num_l + 2);
+  const Matrix w = inner.cwiseProduct(kf);  // also dK/dlog sf2 weights
+  (*gradient)(0) = 0.5 * w.sum();
+  for (int j = 0; j < d; ++j) {
+    double s = 0.0;
+    for (int b = 0; b < n; ++b) {
+      for (int a = b + 1; a < n; ++a) {
+        const double t = p_scaled(j, a) - p_scaled(j, b);
+        s += w(a, b) * t * t;  // symmetric: the 0.5 cancels the pair count
+      }
+    }
+    (*gradient)(1 + (ard ? j : 0)) += s;
+  }
+  (*gradient)(num_l + 1) = 0.5 * hyper.noise_variance * inner.trace();
+  return true;
+}
+
+}  // namespace riskmpc

@@ -1,0 +1,222 @@
+#include "riskmpc/learning/hyperparameter_fit.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "rbf_internal.h"
+
+namespace riskmpc {
+
+using internal::Num;
+
+namespace {
+
+// -LML at the clamped log-parameters, plus a quadratic wall outside the box
+// so that L-BFGS, which is unconstrained, is pushed back inside.
+class NegativeLogMarginalLikelihood final : public ceres::FirstOrderFunction {
+ public:
+  NegativeLogMarginalLikelihood(const Matrix& z, const Matrix& y,
+                                int num_parameters, double lo, double hi)
+      : z_(z), y_(y), n_(num_parameters), lo_(lo), hi_(hi) {}
+
+  bool Evaluate(const double* parameters, double* cost,
+                double* gradient) const override {
+    Vector theta(n_), excess(n_);
+    for (int i = 0; i < n_; ++i) {
+      theta(i) = std::min(hi_, std::max(lo_, parameters[i]));
+      excess(i) = parameters[i] - theta(i);
+    }
+    double lml;
+    Vector grad;
+    if (!GpLogMarginalLikelihood(z_, y_, GpHyperparameters::FromLog(theta),
+                                 &lml, gradient ? &grad : nullptr, nullptr)) {
+      return false;
+    }
+    constexpr double kWall = 1e3;
+    *cost = -lml + 0.5 * kWall * excess.squaredNorm();
+    if (gradient != nullptr) {
+      for (int i = 0; i < n_; ++i) {
+        gradient[i] = (excess(i) == 0.0 ? -grad(i) : 0.0) + kWall * excess(i);
+      }
+    }
+    return std::isfinite(*cost);
+  }
+  int NumParameters() const override { return n_; }
+
+ private:
+  const Matrix& z_;
+  const Matrix& y_;
+  int n_;
+  double lo_, hi_;
+};
+
+}  // namespace
+
+bool HyperparameterFitOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "HyperparameterFitOptions." + m;
+    return false;
+  };
+  if (num_restarts < 0) {
+    return fail("num_restarts must be >= 0, got " +
+                std::to_string(num_restarts));
+  }
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " +
+                std::to_string(max_iterations));
+  }
+  if (!std::isfinite(min_log_parameter) || !std::isfinite(max_log_parameter) ||
+      !(min_log_parameter < max_log_parameter)) {
+    return fail("min_log_parameter < max_log_parameter required, got " +
+                Num(min_log_parameter) + " and " + Num(max_log_parameter));
+  }
+  return true;
+}
+
+bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
+                          const GpHyperparameters& initial,
+                          const HyperparameterFitOptions& options,
+                          GpHyperparameters* learned,
+                          HyperparameterFitReport* report) {
+  HyperparameterFitReport local;
+  if (report == nullptr) report = &local;
+  *report = HyperparameterFitReport();
+  std::string error;
+  if (!options.IsValid(&error) ||
+      !initial.IsValid(static_cast<int>(Z.cols()), &error)) {
+    report->message = error;
+    return false;
+  }
+  if (Z.rows() < 2 || Y.rows() != Z.rows() || Y.cols() == 0) {
+    report->message = "need M >= 2 points with matching Z (" +
+                      std::to_string(Z.rows()) + " rows) and Y (" +
+                      std::to_string(Y.rows()) + " x " +
+                      std::to_string(Y.cols()) + ")";
+    return false;
+  }
+  if (!internal::AllFinite(Z, "Z", &error) ||
+      !internal::AllFinite(Y, "Y", &error)) {
+    report->message = error;
+    return false;
+  }
+  for (int o = 0; o < Y.cols(); ++o) {
+    const double range = Y.col(o).maxCoeff() - Y.col(o).minCoeff();
+    if (!(range > 1e-12 * std::max(1.0, Y.col(o).cwiseAbs().maxCoeff()))) {
+      report->message = "target column " + std::to_string(o) +
+                        " is constant (" + Num(Y(0, o)) +
+                        "): its likelihood has no maximum";
+      return false;
+    }
+  }
+  const Vector theta0 = initial.ToLog();
+  const int np = static_cast<int>(theta0.size());
+  const double lo = options.min_log_parameter, hi = options.max_log_parameter;
+  ceres::GradientProblem problem(
+      new NegativeLogMarginalLikelihood(Z, Y, np, lo, hi));
+  ceres::GradientProblemSolver::Options solver_options;
+  solver_options.line_search_direction_type = ceres::LBFGS;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.function_tolerance = 1e-12;
+  solver_options.gradient_tolerance = 1e-9;
+  solver_options.parameter_tolerance = 1e-12;
+
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> uniform(lo, hi);
+  double best = -std::numeric_limits<double>::infinity();
+  Vector best_theta;
+  for (int start = 0; start <= options.num_restarts; ++start) {
+    Vector theta = theta0;
+    if (start > 0) {
+      for (int i = 0; i < np; ++i) theta(i) = uniform(rng);
+    }
+    theta = theta.cwiseMax(lo).cwiseMin(hi);
+    ++report->num_starts;
+    double lml0;
+    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta),
+                                 &lml0, nullptr, nullptr)) {
+      ++report->num_failed_starts;
+      continue;
+    }
+    if (start == 0) report->initial_log_marginal_likelihood = lml0;
+    ceres::GradientProblemSolver::Summary summary;
+    ceres::Solve(solver_options, problem, theta.data(), &summary);
+    theta = theta.cwiseMax(lo).cwiseMin(hi);
+    double lml;
+    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta),
+                                 &lml, nullptr, nullptr)) {
+      ++report->num_failed_starts;
+      continue;
+    }
+    if (lml > best) {
+      best = lml;
+      best_theta = theta;
+    }
+  }
+  if (best_theta.size() == 0) {
+    report->message = "no start could be evaluated: K + sn2 I was never "
+                      "positive definite";
+    return false;
+  }
+  *learned = GpHyperparameters::FromLog(best_theta);
+  report->log_marginal_likelihood = best;
+  report->success = true;
+  return true;
+}
+
+bool LearnHyperparameters(const HyperparameterFitOptions& options,
+                          GaussianProcess* gp,
+                          HyperparameterFitReport* report) {
+  HyperparameterFitReport local;
+  if (report == nullptr) report = &local;
+  *report = HyperparameterFitReport();
+  if (gp == nullptr || !gp->fitted()) {
+    report->message = "LearnHyperparameters needs a fitted GaussianProcess";
+    return false;
+  }
+  const Matrix z = gp->StandardizedInputs();
+  const Matrix y = gp->StandardizedTargets();
+  std::vector<GpHyperparameters> learned;
+  if (gp->options().share_hyperparameters) {
+    GpHyperparameters h;
+    if (!LearnHyperparameters(z, y, gp->hyperparameters()[0], options, &h,
+                              report)) {
+      return false;
+    }
+    learned.push_back(h);
+  } else {
+    HyperparameterFitReport total;
+    for (int o = 0; o < gp->NumOutputs(); ++o) {
+      GpHyperparameters h;
+      HyperparameterFitReport r;
+      if (!LearnHyperparameters(z, y.col(o), gp->hyperparameters()[o],
+                                options, &h, &r)) {
+        *report = r;
+        report->message = "output " + std::to_string(o) + ": " + r.message;
+        return false;
+      }
+      learned.push_back(h);
+      total.initial_log_marginal_likelihood +=
+          r.initial_log_marginal_likelihood;
+      total.log_marginal_likelihood += r.log_marginal_likelihood;
+      total.num_starts += r.num_starts;
+      total.num_failed_starts += r.num_failed_starts;
+    }
+    *report = total;
+  }
+  GpFitReport fit;
+  if (!gp->Refit(learned, &fit)) {
+    report->success = false;
+    report->message = "refit with the learned hyperparameters failed: " +
+                      fit.message;
+    return false;
+  }
+  report->success = true;
+  return true;
+}
+
+}  // namespace riskmpc

@@ -1,2 +1,0 @@
-// Gaussian-process regression lives here (see include/riskmpc/learning/).
-namespace riskmpc {}

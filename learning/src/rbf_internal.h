@@ -1,0 +1,92 @@
+// Shared pieces of the exact and sparse GPs: the RBF kernel vector, its input
+// gradient contracted with weights, scratch memory. Internal to learning/.
+#ifndef RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
+#define RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "riskmpc/core/types.h"
+
+namespace riskmpc {
+namespace internal {
+
+// Stack scratch for up to kStackPoints points (three vectors), heap beyond.
+constexpr int kStackPoints = 1024;
+class Scratch {
+ public:
+  Scratch(int n, int vectors) : n_(n) {
+    if (n * vectors > kStackBuffer) heap_.resize(n * vectors);
+    data_ = heap_.empty() ? stack_ : heap_.data();
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  double* vec(int i) { return data_ + i * n_; }
+
+ private:
+  static constexpr int kStackBuffer = 3 * kStackPoints;
+  double stack_[kStackBuffer];
+  std::vector<double> heap_;
+  double* data_;
+  int n_;
+};
+
+// k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (d x n) and q already divided by
+// the lengthscales.
+inline void RbfVector(const double* q, const Matrix& points, int n,
+                      double sf2, double* k) {
+  const int d = static_cast<int>(points.rows());
+  const double* p = points.data();
+  for (int i = 0; i < n; ++i, p += d) {
+    double r2 = 0.0;
+    for (int j = 0; j < d; ++j) {
+      const double t = q[j] - p[j];
+      r2 += t * t;
+    }
+    k[i] = sf2 * std::exp(-0.5 * r2);
+  }
+}
+
+// With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ji - q_j sum c.
+inline void RbfGradient(const double* q, const Matrix& points, int n,
+                        const double* c, double* g) {
+  const int d = static_cast<int>(points.rows());
+  double sum_c = 0.0;
+  for (int j = 0; j < d; ++j) g[j] = 0.0;
+  const double* p = points.data();
+  for (int i = 0; i < n; ++i, p += d) {
+    sum_c += c[i];
+    for (int j = 0; j < d; ++j) g[j] += c[i] * p[j];
+  }
+  for (int j = 0; j < d; ++j) g[j] -= q[j] * sum_c;
+}
+
+inline std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g", v);
+  return buf;
+}
+
+// Checks that every entry of A is finite; names the first offender.
+inline bool AllFinite(const Matrix& a, const char* name, std::string* error) {
+  for (int r = 0; r < a.rows(); ++r) {
+    for (int c = 0; c < a.cols(); ++c) {
+      if (!std::isfinite(a(r, c))) {
+        if (error) {
+          *error = std::string(name) + "(" + std::to_string(r) + ", " +
+                   std::to_string(c) + ") is " + Num(a(r, c)) +
+                   ": all data must be finite";
+        }
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace internal
+}  // namespace riskmpc
+
+#endif  // RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_

@@ -1,0 +1,4 @@
+riskmpc_add_test(learning learning_test
+  SOURCES
+    gaussian_process_test.cc
+  DEPS riskmpc::learning nlohmann_json::nlohmann_json)
