@@ -1,5 +1,10 @@
 riskmpc_add_module(learning
   SOURCES
+    src/feature_map.cc
+    src/featured_gp.cc
     src/gaussian_process.cc
+    src/gp_dataset.cc
+    src/gp_residual_model.cc
+    src/gp_transition_model.cc
     src/hyperparameter_fit.cc
   DEPS riskmpc::core)
