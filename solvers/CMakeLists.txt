@@ -1,7 +1,17 @@
+set(RISKMPC_SOLVERS_SOURCES
+  src/nlp_solver.cc
+  src/nlp_evaluator.cc
+  src/ceres_penalized_solve.cc
+  src/ceres_penalty_solver.cc
+  src/ceres_al_solver.cc)
+if(RISKMPC_WITH_IPOPT)
+  list(APPEND RISKMPC_SOLVERS_SOURCES src/ipopt_solver.cc)
+endif()
+
 riskmpc_add_module(solvers
-  SOURCES
-    src/nlp_solver.cc
+  SOURCES ${RISKMPC_SOLVERS_SOURCES}
   DEPS riskmpc::risk)
 if(RISKMPC_WITH_IPOPT)
   target_compile_definitions(riskmpc_solvers PUBLIC RISKMPC_WITH_IPOPT=1)
+  target_link_libraries(riskmpc_solvers PRIVATE PkgConfig::IPOPT)
 endif()

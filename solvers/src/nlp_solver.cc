@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <mutex>
 
+#include "builtin_nlp_solvers.h"
 #include "riskmpc/core/registry.h"
 
 namespace riskmpc {
@@ -14,7 +15,11 @@ using SolverRegistry = Registry<NlpSolver, NlpSolverOptions>;
 void RegisterBuiltins() {
   static std::once_flag once;
   std::call_once(once, [] {
-    // Built-in solvers register here.
+    SolverRegistry::Register("ceres_penalty", internal::NewCeresPenaltySolver);
+    SolverRegistry::Register("ceres_al", internal::NewCeresAlSolver);
+#ifdef RISKMPC_WITH_IPOPT
+    SolverRegistry::Register("ipopt", internal::NewIpoptSolver);
+#endif
   });
 }
 
@@ -25,31 +30,88 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
     if (error) *error = "NlpSolverOptions." + m;
     return false;
   };
-  if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (!(max_time_seconds > 0.0)) return fail("max_time_seconds must be > 0");
+  auto number = [](double v) { return std::to_string(v); };
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " +
+                std::to_string(max_iterations));
+  }
+  if (!(max_time_seconds > 0.0) || !std::isfinite(max_time_seconds)) {
+    return fail("max_time_seconds must be finite and > 0, got " +
+                number(max_time_seconds));
+  }
   if (!(constraint_tolerance > 0.0)) {
-    return fail("constraint_tolerance must be > 0");
+    return fail("constraint_tolerance must be > 0, got " +
+                number(constraint_tolerance));
+  }
+  if (!(function_tolerance >= 0.0)) {
+    return fail("function_tolerance must be >= 0, got " +
+                number(function_tolerance));
+  }
+  if (!(gradient_tolerance >= 0.0)) {
+    return fail("gradient_tolerance must be >= 0, got " +
+                number(gradient_tolerance));
+  }
+  if (!(parameter_tolerance >= 0.0)) {
+    return fail("parameter_tolerance must be >= 0, got " +
+                number(parameter_tolerance));
   }
   if (trust_region != "levenberg_marquardt" && trust_region != "dogleg") {
     return fail("trust_region must be levenberg_marquardt or dogleg, got '" +
                 trust_region + "'");
   }
-  if (!(penalty_weight > 0.0)) return fail("penalty_weight must be > 0");
-  if (!(al_initial_penalty > 0.0)) return fail("al_initial_penalty must be > 0");
-  if (!(al_penalty_growth > 1.0)) return fail("al_penalty_growth must be > 1");
+  if (linear_solver != "dense_qr" && linear_solver != "dense_normal_cholesky") {
+    return fail(
+        "linear_solver must be dense_qr or dense_normal_cholesky, got '" +
+        linear_solver + "'");
+  }
+  if (!(penalty_weight > 0.0) || !std::isfinite(penalty_weight)) {
+    return fail("penalty_weight must be finite and > 0, got " +
+                number(penalty_weight));
+  }
+  if (!(al_initial_penalty > 0.0) || !std::isfinite(al_initial_penalty)) {
+    return fail("al_initial_penalty must be finite and > 0, got " +
+                number(al_initial_penalty));
+  }
+  if (!(al_penalty_growth > 1.0) || !std::isfinite(al_penalty_growth)) {
+    return fail("al_penalty_growth must be finite and > 1, got " +
+                number(al_penalty_growth));
+  }
+  if (!(al_max_penalty >= al_initial_penalty) ||
+      !std::isfinite(al_max_penalty)) {
+    return fail(
+        "al_max_penalty must be finite and >= al_initial_penalty, got " +
+        number(al_max_penalty));
+  }
   if (al_max_outer_iterations < 1) {
-    return fail("al_max_outer_iterations must be >= 1");
+    return fail("al_max_outer_iterations must be >= 1, got " +
+                std::to_string(al_max_outer_iterations));
+  }
+  if (!(al_stationarity_tolerance > 0.0)) {
+    return fail("al_stationarity_tolerance must be > 0, got " +
+                number(al_stationarity_tolerance));
+  }
+  if (!(ipopt_tolerance > 0.0)) {
+    return fail("ipopt_tolerance must be > 0, got " + number(ipopt_tolerance));
+  }
+  if (ipopt_hessian != "limited-memory" && ipopt_hessian != "gauss-newton") {
+    return fail("ipopt_hessian must be limited-memory or gauss-newton, got '" +
+                ipopt_hessian + "'");
   }
   return true;
 }
 
 std::string ToString(SolverTermination t) {
   switch (t) {
-    case SolverTermination::kConverged: return "CONVERGED";
-    case SolverTermination::kMaxIterations: return "MAX_ITERATIONS";
-    case SolverTermination::kMaxTime: return "MAX_TIME";
-    case SolverTermination::kInfeasible: return "INFEASIBLE";
-    case SolverTermination::kFailed: return "FAILED";
+    case SolverTermination::kConverged:
+      return "CONVERGED";
+    case SolverTermination::kMaxIterations:
+      return "MAX_ITERATIONS";
+    case SolverTermination::kMaxTime:
+      return "MAX_TIME";
+    case SolverTermination::kInfeasible:
+      return "INFEASIBLE";
+    case SolverTermination::kFailed:
+      return "FAILED";
   }
   return "UNKNOWN";
 }
@@ -68,8 +130,8 @@ bool FromString(const std::string& s, SolverTermination* t) {
 }
 
 bool SolverSummary::IsUsable(double constraint_tolerance) const {
-  return termination != SolverTermination::kFailed &&
-         std::isfinite(cost) && max_violation <= constraint_tolerance;
+  return termination != SolverTermination::kFailed && std::isfinite(cost) &&
+         max_violation <= constraint_tolerance;
 }
 
 std::string SolverSummary::BriefReport() const {

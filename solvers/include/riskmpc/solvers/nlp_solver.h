@@ -20,39 +20,57 @@
 
 namespace riskmpc {
 
+// Options shared by all solver plugins; each plugin reads the fields that
+// apply to it and ignores the others.
 struct NlpSolverOptions {
-  int max_iterations = 100;          // per solve (inner iterations for AL)
-  double max_time_seconds = 1.0;     // wall-time cap per solve
-  double constraint_tolerance = 1e-4;  // max violation counted as feasible
+  // Per solve: for ceres_al the total over all inner Ceres solves.
+  int max_iterations = 100;
+  // Wall-time cap per solve (for ceres_al over the whole outer loop).
+  double max_time_seconds = 1.0;
+  // Max violation max_i c_i(z) counted as feasible.
+  double constraint_tolerance = 1e-4;
+  // Ceres function/gradient tolerances (see ceres::Solver::Options).
   double function_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
   // ceres_penalty / ceres_al: "levenberg_marquardt" or "dogleg".
   std::string trust_region = "levenberg_marquardt";
+  // ceres_penalty / ceres_al: "dense_qr" or "dense_normal_cholesky".
+  std::string linear_solver = "dense_qr";
   double penalty_weight = 1e4;       // ceres_penalty: rho in rho/2 max(0,c)^2
-  double al_initial_penalty = 10.0;  // ceres_al
-  double al_penalty_growth = 10.0;
-  int al_max_outer_iterations = 20;
-  bool verbose = false;
+  double al_initial_penalty = 10.0;  // ceres_al: rho of a cold start
+  double al_penalty_growth = 10.0;   // ceres_al: rho *= growth on slow progress
+  double al_max_penalty = 1e10;      // ceres_al: rho never grows beyond this
+  int al_max_outer_iterations = 20;  // ceres_al: multiplier updates per solve
+  // ceres_al: converged also needs the projected Lagrangian gradient below
+  // this times max(1, ||J^T r||_inf).
+  double al_stationarity_tolerance = 1e-3;
+  // ipopt: the "tol" option (scaled NLP error at convergence).
+  double ipopt_tolerance = 1e-8;
+  // ipopt: "limited-memory" (L-BFGS of the Lagrangian Hessian) or
+  // "gauss-newton" (J^T J of the objective, no constraint curvature).
+  std::string ipopt_hessian = "limited-memory";
+  bool verbose = false;  // solver progress to stdout
   bool IsValid(std::string* error) const;
 };
 
 enum class SolverTermination {
-  kConverged,       // optimal to tolerance and feasible
-  kMaxIterations,   // iteration cap reached
-  kMaxTime,         // wall-time cap reached
-  kInfeasible,      // ended with violation above constraint_tolerance
-  kFailed,          // evaluation or numerical failure
+  kConverged,      // optimal to tolerance and feasible
+  kMaxIterations,  // iteration cap reached
+  kMaxTime,        // wall-time cap reached
+  kInfeasible,     // ended with violation above constraint_tolerance
+  kFailed,         // evaluation or numerical failure
 };
 std::string ToString(SolverTermination t);
 bool FromString(const std::string& s, SolverTermination* t);
 
 struct SolverSummary {
   SolverTermination termination = SolverTermination::kFailed;
-  int iterations = 0;            // total inner iterations
-  int outer_iterations = 0;      // AL outer loops (1 for the others)
+  int iterations = 0;        // total inner iterations
+  int outer_iterations = 0;  // AL outer loops (1 for the others)
   double time_seconds = 0.0;
-  double cost = 0.0;             // 1/2 ||r(z)||^2 at the returned z
-  double max_violation = 0.0;    // max(0, max_i c_i(z))
+  double cost = 0.0;           // 1/2 ||r(z)||^2 at the returned z
+  double max_violation = 0.0;  // max(0, max_i c_i(z))
   std::string message;
   // Feasible to tolerance, finite, and not a failure.
   bool IsUsable(double constraint_tolerance) const;
@@ -60,10 +78,14 @@ struct SolverSummary {
 };
 
 // Kept between solves of a sequence of related problems (the closed loop):
-// constraint multipliers and penalty for warm starts.
+// constraint multipliers (lambda_i >= 0 in L = 1/2||r||^2 + lambda^T c, the
+// same convention for ceres_al and ipopt) and the AL penalty. ipopt also keeps
+// the bound multipliers. Empty or wrongly sized vectors mean a cold start.
 struct SolverWarmStart {
   Eigen::VectorXd multipliers;
   double penalty = 0.0;
+  Eigen::VectorXd lower_bound_multipliers;  // ipopt only
+  Eigen::VectorXd upper_bound_multipliers;  // ipopt only
 };
 
 class NlpSolver {

@@ -1,0 +1,204 @@
+// ceres_al: an augmented-Lagrangian outer loop for c(z) <= 0 around the
+// Ceres solve of ceres_penalty. Each outer iteration minimizes
+//
+//   1/2 ||r(z)||^2 + rho/2 sum_i max(0, c_i(z) + lambda_i / rho)^2
+//
+// over the box, then updates lambda_i <- max(0, lambda_i + rho c_i(z)) and
+// grows rho when the violation did not drop by a quarter. Unlike the pure
+// penalty, rho can stay moderate: the multipliers carry the active
+// constraints to exact feasibility.
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "builtin_nlp_solvers.h"
+#include "ceres_penalized_solve.h"
+#include "nlp_evaluator.h"
+
+namespace riskmpc {
+namespace internal {
+namespace {
+
+// A violation that falls by less than this factor counts as slow progress.
+constexpr double kSufficientDecrease = 0.25;
+// Outer iterations at the largest penalty without any progress after which
+// the problem is declared (locally) infeasible.
+constexpr int kMaxStalledOuterIterations = 3;
+
+class CeresAlSolver final : public NlpSolver {
+ public:
+  explicit CeresAlSolver(const NlpSolverOptions& options) : options_(options) {}
+
+  std::string name() const override { return "ceres_al"; }
+
+  SolverSummary Solve(const NlpProblem& problem, double* z,
+                      SolverWarmStart* warm) const override {
+    WallTimer timer;
+    SolverSummary summary;
+    NlpEvaluator evaluator(problem, options_.constraint_tolerance);
+    std::string error;
+    if (!evaluator.Validate(&error)) {
+      summary.message = error;
+      return summary;
+    }
+    evaluator.Project(z);
+    const int m = evaluator.num_constraints();
+    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+    double rho = options_.al_initial_penalty;
+    if (warm != nullptr) {
+      if (warm->multipliers.size() == m && warm->multipliers.allFinite()) {
+        lambda = warm->multipliers.cwiseMax(0.0);
+      }
+      if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
+        rho = std::min(std::max(warm->penalty, options_.al_initial_penalty),
+                       options_.al_max_penalty);
+      }
+    }
+    try {
+      Run(&evaluator, z, &lambda, &rho, &summary, timer);
+    } catch (const std::exception& e) {
+      FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
+                   &summary);
+    }
+    if (warm != nullptr && summary.termination != SolverTermination::kFailed) {
+      warm->multipliers = lambda;
+      warm->penalty = rho;
+    }
+    summary.time_seconds = timer.Seconds();
+    return summary;
+  }
+
+ private:
+  void Run(NlpEvaluator* evaluator, double* z, Eigen::VectorXd* lambda,
+           double* rho, SolverSummary* summary, const WallTimer& timer) const {
+    const double tol = options_.constraint_tolerance;
+    double previous_violation = std::numeric_limits<double>::infinity();
+    int stalled = 0;
+    std::string last_message;
+    for (int outer = 0; outer < options_.al_max_outer_iterations; ++outer) {
+      const int iterations_left = options_.max_iterations - summary->iterations;
+      const double time_left = options_.max_time_seconds - timer.Seconds();
+      if (iterations_left <= 0 || time_left <= 0.0) {
+        summary->termination = iterations_left <= 0
+                                   ? SolverTermination::kMaxIterations
+                                   : SolverTermination::kMaxTime;
+        Finish(
+            evaluator, z, summary,
+            "cap reached before outer iteration " + std::to_string(outer + 1));
+        return;
+      }
+      const Eigen::VectorXd shift = *lambda / *rho;
+      const PenalizedSolveResult inner = SolvePenalized(
+          evaluator, *rho, shift, options_, iterations_left, time_left, z);
+      summary->iterations += inner.iterations;
+      summary->outer_iterations = outer + 1;
+      last_message = inner.message;
+      evaluator->Project(z);
+      const NlpEvaluator::Point* p =
+          inner.outcome == PenalizedSolveResult::Outcome::kFailed
+              ? nullptr
+              : evaluator->Evaluate(z, false);
+      if (p == nullptr) {
+        FinishFailed(evaluator, "ceres: " + inner.message, z, summary);
+        return;
+      }
+      const double violation = p->violation;
+      const Eigen::VectorXd next_lambda =
+          (*lambda + *rho * p->constraints).cwiseMax(0.0);
+      // Complementarity: a constraint with a positive multiplier must be
+      // active (c_i ~ 0); an inactive one must have lambda_i ~ 0.
+      double complementarity = 0.0;
+      for (int i = 0; i < p->constraints.size(); ++i) {
+        complementarity = std::max(
+            complementarity, std::min(next_lambda[i], -p->constraints[i]));
+      }
+      *lambda = next_lambda;
+      if (inner.outcome != PenalizedSolveResult::Outcome::kConverged) {
+        // The inner solve hit a cap: the overall cap is hit too.
+        summary->termination =
+            inner.outcome == PenalizedSolveResult::Outcome::kMaxIterations
+                ? SolverTermination::kMaxIterations
+                : SolverTermination::kMaxTime;
+        Finish(evaluator, z, summary, "ceres: " + inner.message);
+        return;
+      }
+      if (violation <= tol && complementarity <= tol &&
+          Stationary(evaluator, z, next_lambda)) {
+        summary->termination = SolverTermination::kConverged;
+        Finish(evaluator, z, summary, "ceres: " + inner.message);
+        return;
+      }
+      if (violation > kSufficientDecrease * previous_violation) {
+        if (*rho >= options_.al_max_penalty &&
+            violation > (1.0 - 1e-3) * previous_violation) {
+          ++stalled;
+        }
+        *rho = std::min(*rho * options_.al_penalty_growth,
+                        options_.al_max_penalty);
+      } else {
+        stalled = 0;
+      }
+      if (violation > tol && stalled >= kMaxStalledOuterIterations) {
+        summary->termination = SolverTermination::kInfeasible;
+        Finish(evaluator, z, summary,
+               "violation stalled at the maximal penalty");
+        return;
+      }
+      previous_violation = violation;
+    }
+    summary->termination = SolverTermination::kMaxIterations;
+    Finish(evaluator, z, summary, "al_max_outer_iterations reached");
+    if (summary->termination != SolverTermination::kFailed) {
+      summary->termination = summary->max_violation > tol
+                                 ? SolverTermination::kInfeasible
+                                 : SolverTermination::kMaxIterations;
+    }
+  }
+
+  // Projected gradient of the Lagrangian 1/2||r||^2 + lambda^T c (a component
+  // pushing against an active bound does not count), small relative to the
+  // objective gradient. Ceres' relative function tolerance alone can stop a
+  // slow inner solve short of a KKT point.
+  bool Stationary(NlpEvaluator* evaluator, const double* z,
+                  const Eigen::VectorXd& lambda) const {
+    const NlpEvaluator::Point* p = evaluator->Evaluate(z, true);
+    if (p == nullptr) return false;
+    const Eigen::VectorXd objective_gradient =
+        p->residual_jacobian.transpose() * p->residuals;
+    Eigen::VectorXd g = objective_gradient;
+    if (lambda.size() > 0) g += p->constraint_jacobian.transpose() * lambda;
+    double worst = 0.0;
+    for (int i = 0; i < g.size(); ++i) {
+      const bool at_lower = z[i] <= evaluator->lower()[i] && g[i] > 0.0;
+      const bool at_upper = z[i] >= evaluator->upper()[i] && g[i] < 0.0;
+      if (!at_lower && !at_upper) worst = std::max(worst, std::abs(g[i]));
+    }
+    const double scale =
+        std::max(1.0, objective_gradient.lpNorm<Eigen::Infinity>());
+    return worst <= options_.al_stationarity_tolerance * scale;
+  }
+
+  // Fills cost and violation at z; kFailed if z cannot be evaluated.
+  void Finish(NlpEvaluator* evaluator, double* z, SolverSummary* summary,
+              const std::string& message) const {
+    if (!FillSummaryAt(evaluator, z, summary)) {
+      FinishFailed(evaluator, "returned point cannot be evaluated", z, summary);
+      return;
+    }
+    summary->message = message;
+  }
+
+  const NlpSolverOptions options_;
+};
+
+}  // namespace
+
+std::unique_ptr<NlpSolver> NewCeresAlSolver(const NlpSolverOptions& options) {
+  return std::make_unique<CeresAlSolver>(options);
+}
+
+}  // namespace internal
+}  // namespace riskmpc

@@ -1,0 +1,139 @@
+#include "nlp_evaluator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace riskmpc {
+namespace internal {
+
+NlpEvaluator::NlpEvaluator(const NlpProblem& problem,
+                           double constraint_tolerance)
+    : problem_(problem), tolerance_(constraint_tolerance) {
+  n_ = problem.NumVariables();
+  num_residuals_ = problem.NumResiduals();
+  num_constraints_ = problem.NumConstraints();
+  if (n_ > 0) {
+    lower_.setConstant(n_, -std::numeric_limits<double>::infinity());
+    upper_.setConstant(n_, std::numeric_limits<double>::infinity());
+    problem.Bounds(lower_.data(), upper_.data());
+  }
+}
+
+bool NlpEvaluator::Validate(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (n_ < 1) {
+    return fail("NlpProblem.NumVariables() must be >= 1, got " +
+                std::to_string(n_));
+  }
+  if (num_residuals_ < 0) {
+    return fail("NlpProblem.NumResiduals() must be >= 0, got " +
+                std::to_string(num_residuals_));
+  }
+  if (num_constraints_ < 0) {
+    return fail("NlpProblem.NumConstraints() must be >= 0, got " +
+                std::to_string(num_constraints_));
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (std::isnan(lower_[i]) || std::isnan(upper_[i]) ||
+        lower_[i] > upper_[i]) {
+      return fail("NlpProblem.Bounds(): lower[" + std::to_string(i) +
+                  "] = " + std::to_string(lower_[i]) + " must be <= upper[" +
+                  std::to_string(i) + "] = " + std::to_string(upper_[i]));
+    }
+  }
+  return true;
+}
+
+void NlpEvaluator::Project(double* z) const {
+  for (int i = 0; i < n_; ++i) {
+    const double v = std::isfinite(z[i]) ? z[i] : 0.0;
+    z[i] = std::min(std::max(v, lower_[i]), upper_[i]);
+  }
+}
+
+bool NlpEvaluator::Better(double cost, double violation) const {
+  if (!has_best_) return true;
+  const bool feasible = violation <= tolerance_;
+  const bool best_feasible = best_violation_ <= tolerance_;
+  if (feasible != best_feasible) return feasible;
+  return feasible ? cost < best_cost_ : violation < best_violation_;
+}
+
+const NlpEvaluator::Point* NlpEvaluator::Evaluate(const double* z,
+                                                  bool jacobians) {
+  // Exact comparison: solvers re-ask for the very same iterate.
+  if (cache_valid_ && (cache_.has_jacobians || !jacobians) &&
+      std::memcmp(cache_.z.data(), z, sizeof(double) * n_) == 0) {
+    return &cache_;
+  }
+  cache_valid_ = false;
+  Point& p = cache_;
+  p.z = Eigen::Map<const Eigen::VectorXd>(z, n_);
+  p.residuals.resize(num_residuals_);
+  p.constraints.resize(num_constraints_);
+  if (jacobians) {
+    p.residual_jacobian.resize(num_residuals_, n_);
+    p.constraint_jacobian.resize(num_constraints_, n_);
+  }
+  ++num_evaluations_;
+  const bool ok = problem_.Evaluate(
+      z, p.residuals.data(), jacobians ? p.residual_jacobian.data() : nullptr,
+      p.constraints.data(), jacobians ? p.constraint_jacobian.data() : nullptr);
+  if (!ok || !p.residuals.allFinite() || !p.constraints.allFinite() ||
+      (jacobians && (!p.residual_jacobian.allFinite() ||
+                     !p.constraint_jacobian.allFinite()))) {
+    ++num_failed_evaluations_;
+    return nullptr;
+  }
+  p.has_jacobians = jacobians;
+  p.cost = 0.5 * p.residuals.squaredNorm();
+  p.violation =
+      num_constraints_ > 0 ? std::max(0.0, p.constraints.maxCoeff()) : 0.0;
+  if (!std::isfinite(p.cost)) {
+    ++num_failed_evaluations_;
+    return nullptr;
+  }
+  cache_valid_ = true;
+  // Only points inside the box may be returned to the caller.
+  const bool in_box = (p.z.array() >= lower_.array()).all() &&
+                      (p.z.array() <= upper_.array()).all();
+  if (in_box && Better(p.cost, p.violation)) {
+    has_best_ = true;
+    best_z_ = p.z;
+    best_cost_ = p.cost;
+    best_violation_ = p.violation;
+  }
+  return &cache_;
+}
+
+bool FillSummaryAt(NlpEvaluator* evaluator, const double* z,
+                   SolverSummary* summary) {
+  const NlpEvaluator::Point* p = evaluator->Evaluate(z, false);
+  if (p == nullptr) return false;
+  summary->cost = p->cost;
+  summary->max_violation = p->violation;
+  return true;
+}
+
+void FinishFailed(NlpEvaluator* evaluator, const std::string& message,
+                  double* z, SolverSummary* summary) {
+  summary->termination = SolverTermination::kFailed;
+  summary->message = message;
+  if (evaluator->has_best()) {
+    Eigen::Map<Eigen::VectorXd>(z, evaluator->num_variables()) =
+        evaluator->best_z();
+  }
+  evaluator->Project(z);
+  if (!FillSummaryAt(evaluator, z, summary)) {
+    summary->cost = std::numeric_limits<double>::infinity();
+    summary->max_violation = std::numeric_limits<double>::infinity();
+  }
+}
+
+}  // namespace internal
+}  // namespace riskmpc
