@@ -1,3 +1,6 @@
 riskmpc_add_test(solvers solvers_nlp_test
   SOURCES nlp_solver_test.cc
   DEPS riskmpc::solvers)
+riskmpc_add_test(solvers solvers_mpc_test
+  SOURCES mpc_problem_test.cc mpc_controller_test.cc
+  DEPS riskmpc::solvers)

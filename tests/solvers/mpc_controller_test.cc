@@ -1,0 +1,123 @@
+#include "riskmpc/solvers/mpc_controller.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "riskmpc/core/closed_loop.h"
+#include "riskmpc/solvers/methods.h"
+
+namespace riskmpc {
+namespace {
+
+Scenario Load(const std::string& name) {
+  std::string error;
+  auto s = LoadScenario(name, &error);
+  EXPECT_TRUE(s) << error;
+  return *s;
+}
+
+class PresetSmokeTest : public ::testing::TestWithParam<std::string> {};
+
+// One seed, 100 steps: the window fills at step 50, so every learning preset
+// runs both phases of Algorithm 1.
+TEST_P(PresetSmokeTest, RunsAHundredStepsWithinTheLimitsAndWithoutCollision) {
+  const Scenario s = Load("intersection_left_turn");
+  MethodSpec spec;
+  std::string error;
+  ASSERT_TRUE(ParseMethod(GetParam(), &spec, &error)) << error;
+  auto controller = CreateController(spec, &error);
+  ASSERT_TRUE(controller) << error;
+  RunOptions options;
+  options.seed = 1;
+  options.steps = 100;
+  RunMetrics m;
+  ASSERT_TRUE(RunClosedLoop(s, controller.get(), options, &m, &error)) << error;
+  EXPECT_EQ(m.steps, 100);
+  EXPECT_EQ(m.replaced_controls, 0);  // every output finite and in limits
+  EXPECT_FALSE(m.collided);
+  EXPECT_EQ(m.lane_violation_steps, 0);
+  EXPECT_GT(m.progress, 30.0);
+  if (spec.learning) {
+    auto* mpc = dynamic_cast<MpcController*>(controller.get());
+    ASSERT_NE(mpc, nullptr);
+    EXPECT_TRUE(mpc->learning_active());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperMethods, PresetSmokeTest,
+                         ::testing::Values("vanilla-mpc", "mean-mpc", "cvar-mpc",
+                                           "dr-ut-mpc"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n) c = (c == '-') ? '_' : c;
+                           return n;
+                         });
+
+TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
+  // The obstacle sits on the ego: no control satisfies the constraint.
+  Scenario s = Load("static_obstacle");
+  s.agents[0].start_offset = RandomValue::Fixed(0.0);
+  s.agents[0].route.start = Point2(1.75, 1.0);
+  MethodSpec spec;
+  std::string error;
+  ASSERT_TRUE(ParseMethod("vanilla-mpc", &spec, &error)) << error;
+  auto controller = CreateController(spec, &error);
+  ASSERT_TRUE(controller->Reset(s, &error)) << error;
+  Simulator sim(s, 0);
+  std::vector<Observation> history{sim.Observe()};
+  StageReport report;
+  const Input u = controller->Compute(history, &report);
+  EXPECT_TRUE(report.fallback);
+  EXPECT_TRUE(report.infeasible);
+  EXPECT_NE(report.message.find("fallback"), std::string::npos) << report.message;
+  // No plan yet: the fallback brakes, within the limits.
+  EXPECT_DOUBLE_EQ(u[kAccel], -3.0);
+  EXPECT_TRUE(std::isfinite(u[kSteer]));
+}
+
+TEST(MpcController, BrakesOnANonFiniteObservation) {
+  const Scenario s = Load("static_obstacle");
+  MethodSpec spec;
+  std::string error;
+  ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error));
+  auto controller = CreateController(spec, &error);
+  ASSERT_TRUE(controller->Reset(s, &error)) << error;
+  Simulator sim(s, 0);
+  Observation obs = sim.Observe();
+  obs.ego[kX] = NAN;
+  StageReport report;
+  const Input u = controller->Compute({obs}, &report);
+  EXPECT_TRUE(report.fallback);
+  EXPECT_TRUE(u.allFinite());
+  EXPECT_NE(report.message.find("non-finite"), std::string::npos);
+}
+
+TEST(Methods, ParsesPresetsCombinationsAndRejectsUnknownParts) {
+  MethodSpec spec;
+  std::string error;
+  ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
+  EXPECT_EQ(spec.propagation, "ut");
+  EXPECT_EQ(spec.risk, "dr_cvar_bound");
+  EXPECT_TRUE(spec.learning);
+  ASSERT_TRUE(ParseMethod("montecarlo/cvar_empirical/ceres_penalty", &spec, &error))
+      << error;
+  EXPECT_EQ(spec.solver, "ceres_penalty");
+  EXPECT_FALSE(ParseMethod("ut/no_such_risk/ceres_al", &spec, &error));
+  EXPECT_NE(error.find("no_such_risk"), std::string::npos);
+  EXPECT_FALSE(ParseMethod("dr-ut-mpc@nosolver", &spec, &error));
+  EXPECT_NE(error.find("nosolver"), std::string::npos);
+  EXPECT_FALSE(ParseMethod("banana", &spec, &error));
+  EXPECT_NE(error.find("banana"), std::string::npos);
+}
+
+TEST(MpcControllerOptions, RejectsAWindowBelowTwo) {
+  MpcController::Options o;
+  o.window = 1;
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("window"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace riskmpc
