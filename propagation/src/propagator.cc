@@ -2,7 +2,9 @@
 
 #include <mutex>
 
+#include "propagation_internal.h"
 #include "riskmpc/core/registry.h"
+#include "riskmpc/propagation/unscented_transform.h"
 
 namespace riskmpc {
 namespace {
@@ -12,7 +14,9 @@ using PropagatorRegistry = Registry<Propagator, PropagatorOptions>;
 void RegisterBuiltins() {
   static std::once_flag once;
   std::call_once(once, [] {
-    // Built-in propagators register here.
+    PropagatorRegistry::Register("ut", NewUnscentedPropagator);
+    PropagatorRegistry::Register("linearization", NewLinearizationPropagator);
+    PropagatorRegistry::Register("montecarlo", NewMonteCarloPropagator);
   });
 }
 
@@ -28,8 +32,23 @@ bool PropagatorOptions::IsValid(std::string* error) const {
     return fail("ut_point_set must be scaled, symmetric or cubature, got '" +
                 ut_point_set + "'");
   }
-  if (!(ut_alpha > 0.0)) return fail("ut_alpha must be > 0");
-  if (mc_particles < 2) return fail("mc_particles must be >= 2");
+  if (!(ut_alpha > 0.0)) {
+    return fail("ut_alpha must be > 0, got " + std::to_string(ut_alpha));
+  }
+  // The ego state (n = 4) and the joint loss state (n = 8) both need valid
+  // weights.
+  const UnscentedTransform::Options ut = internal::UnscentedOptionsFrom(*this);
+  for (int n : {4, 8}) {
+    std::string why;
+    if (!ut.IsValid(n, &why)) {
+      return fail("ut_* do not give valid weights for n = " +
+                  std::to_string(n) + ": " + why);
+    }
+  }
+  if (mc_particles < 2) {
+    return fail("mc_particles must be >= 2, got " +
+                std::to_string(mc_particles));
+  }
   return true;
 }
 
