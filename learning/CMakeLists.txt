@@ -7,4 +7,5 @@ riskmpc_add_module(learning
     src/gp_residual_model.cc
     src/gp_transition_model.cc
     src/hyperparameter_fit.cc
+    src/sparse_gp.cc
   DEPS riskmpc::core)
