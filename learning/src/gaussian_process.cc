@@ -235,30 +235,27 @@ bool GaussianProcess::Fit(const Matrix& X, const Matrix& Y,
                                " duplicate input row(s)");
   }
 
-  // Commit to the new data only once it validated; keep a copy to restore
-  // if factorisation fails.
-  GaussianProcess backup = *this;
-  input_dim_ = d;
-  output_dim_ = p;
-  num_points_ = n;
-  capacity_ = options_.window_size > 0 ? options_.window_size : n;
-  x_mean_ = xm;
-  x_scale_ = xs;
-  y_mean_ = ym;
-  y_scale_ = ys;
-  z_.resize(d, capacity_);
-  t_.resize(capacity_, p);
+  // Build the new state aside and commit it only once it factored, so a
+  // failed fit keeps the previous one.
+  GaussianProcess next(options_);
+  next.input_dim_ = d;
+  next.output_dim_ = p;
+  next.num_points_ = n;
+  next.capacity_ = options_.window_size > 0 ? options_.window_size : n;
+  next.x_mean_ = xm;
+  next.x_scale_ = xs;
+  next.y_mean_ = ym;
+  next.y_scale_ = ys;
+  next.z_.resize(d, next.capacity_);
+  next.t_.resize(next.capacity_, p);
   for (int i = 0; i < n; ++i) {
-    z_.col(i) = ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
-    t_.row(i) = ((Y.row(i).transpose() - ym).array() / ys.array()).transpose();
+    next.z_.col(i) = ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
+    next.t_.row(i) =
+        ((Y.row(i).transpose() - ym).array() / ys.array()).transpose();
   }
   report->num_duplicate_inputs = duplicates;
-  if (!Factor(hyperparameters, report)) {
-    const GpFitReport failed = *report;
-    *this = std::move(backup);
-    *report = failed;
-    return false;
-  }
+  if (!next.Factor(hyperparameters, report)) return false;
+  *this = std::move(next);
   return true;
 }
 
@@ -276,13 +273,19 @@ bool GaussianProcess::Refit(const std::vector<GpHyperparameters>& hyper,
     report->message = error;
     return false;
   }
-  GaussianProcess backup = *this;
-  if (!Factor(hyper, report)) {
-    const GpFitReport failed = *report;
-    *this = std::move(backup);
-    *report = failed;
-    return false;
-  }
+  GaussianProcess next(options_);
+  next.input_dim_ = input_dim_;
+  next.output_dim_ = output_dim_;
+  next.num_points_ = num_points_;
+  next.capacity_ = capacity_;
+  next.x_mean_ = x_mean_;
+  next.x_scale_ = x_scale_;
+  next.y_mean_ = y_mean_;
+  next.y_scale_ = y_scale_;
+  next.z_ = z_;
+  next.t_ = t_;
+  if (!next.Factor(hyper, report)) return false;
+  *this = std::move(next);
   return true;
 }
 
@@ -313,18 +316,28 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
       block.points.col(i) =
           (z_.col(i).array() * block.inv_lengthscales.array()).matrix();
     }
-    Matrix k;
-    KernelMatrix(block.points, n, block.hyper.signal_variance, &k);
-    k.diagonal().array() += block.hyper.noise_variance;
-    const double mean_diag = k.diagonal().mean();
+    // Factor in place in the capacity-sized storage (no temporaries: this
+    // runs at every refit).
+    block.factor = Matrix::Zero(capacity_, capacity_);
+    Eigen::Ref<Matrix> kl = block.factor.topLeftCorner(n, n);
+    const double sf2 = block.hyper.signal_variance;
+    const double mean_diag = sf2 + block.hyper.noise_variance;
     double jitter = 0.0;
-    Eigen::LLT<Matrix> llt;
     for (;;) {
-      Matrix kj = k;
-      kj.diagonal().array() += jitter;
-      llt.compute(kj);
-      if (llt.info() == Eigen::Success &&
-          (llt.matrixLLT().diagonal().array() > 0.0).all()) {
+      const double* pts = block.points.data();
+      for (int c = 0; c < n; ++c) {
+        kl(c, c) = mean_diag + jitter;
+        for (int r = c + 1; r < n; ++r) {
+          double r2 = 0.0;
+          for (int j = 0; j < d; ++j) {
+            const double t = pts[r * d + j] - pts[c * d + j];
+            r2 += t * t;
+          }
+          kl(r, c) = sf2 * std::exp(-0.5 * r2);
+        }
+      }
+      Eigen::LLT<Eigen::Ref<Matrix>> llt(kl);
+      if (llt.info() == Eigen::Success && (kl.diagonal().array() > 0.0).all()) {
         break;
       }
       jitter = jitter == 0.0 ? options_.initial_jitter * mean_diag
@@ -339,6 +352,7 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
         return false;
       }
     }
+    kl.triangularView<Eigen::StrictlyUpper>().setZero();
     if (jitter > 0.0) {
       report->warnings.push_back("jitter " + Num(jitter) +
                                  " added to the kernel diagonal of output " +
@@ -346,15 +360,17 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     }
     block.jitter = jitter;
     report->jitter = std::max(report->jitter, jitter);
-    block.factor = Matrix::Zero(capacity_, capacity_);
-    block.factor.topLeftCorner(n, n) = llt.matrixL();
     const int q = static_cast<int>(block.outputs.size());
     block.alpha = Matrix::Zero(capacity_, q);
     for (int c = 0; c < q; ++c) {
       block.alpha.col(c).head(n) = t_.col(block.outputs[c]).head(n);
     }
-    llt.solveInPlace(block.alpha.topRows(n));
-    block.log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
+    {
+      auto a = block.alpha.topRows(n);
+      kl.triangularView<Eigen::Lower>().solveInPlace(a);
+      kl.transpose().triangularView<Eigen::Upper>().solveInPlace(a);
+    }
+    block.log_det = 2.0 * kl.diagonal().array().log().sum();
     for (int c = 0; c < q; ++c) {
       const int o = block.outputs[c];
       const double fit = t_.col(o).head(n).dot(block.alpha.col(c).head(n));
