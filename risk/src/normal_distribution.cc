@@ -1,5 +1,6 @@
 #include "riskmpc/risk/normal_distribution.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -14,6 +15,7 @@ double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 
 double NormalQuantile(double p) {
   if (!(p > 0.0 && p < 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  if (p == 0.5) return 0.0;
   // Solve in the smaller tail so that the target keeps its relative
   // precision: Phi^-1(p) = -Phi^-1(1 - p).
   const bool upper = p > 0.5;
@@ -30,6 +32,7 @@ double NormalQuantile(double p) {
     if (cdf <= 0.0) break;
     x -= (std::log(cdf) - std::log(tail)) * cdf / NormalPdf(x);
   }
+  x = std::min(x, 0.0);  // the smaller tail lies left of 0
   return upper ? -x : x;
 }
 
