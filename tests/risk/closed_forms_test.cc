@@ -97,6 +97,18 @@ TEST(DrCvarBound, AddsTheThetaTerm0Point4472ToTheMomentBound) {
               1e-12);
 }
 
+// The mean-sigma measures do not claim monotonicity, and rightly: raising
+// the lower of two samples shrinks sigma faster than it raises the mean.
+TEST(MeanSigmaMeasures, AreNotMonotoneAsTheirPropertiesSay) {
+  const LossSamples low = EqualWeightSamples(Eigen::Vector2d(0.0, 1.0));
+  const LossSamples raised = EqualWeightSamples(Eigen::Vector2d(0.9, 1.0));
+  for (const char* name :
+       {"var_gaussian", "cvar_gaussian", "cvar_moment", "dr_cvar_bound"}) {
+    EXPECT_FALSE(CreateOrDie(name)->properties().monotone) << name;
+    EXPECT_GT(Eval(name, low), Eval(name, raised)) << name;
+  }
+}
+
 TEST(Mean, IsTheLossAtTheCentreSample) {
   LossSamples s = WeightedSamples(Eigen::Vector3d(4.0, -1.0, 7.0),
                                   Eigen::Vector3d(0.2, 0.4, 0.4));
