@@ -2,7 +2,9 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 namespace riskmpc {
@@ -54,6 +56,66 @@ class PenalizedCostFunction final : public ceres::CostFunction {
   const Eigen::VectorXd& shift_;
 };
 
+// Gradient of 1/2||r||^2 + rho/2 sum max(0, c + shift)^2 at a point.
+Eigen::VectorXd PenalizedGradient(const NlpEvaluator::Point& p, double rho,
+                                  const Eigen::VectorXd& shift) {
+  Eigen::VectorXd g = p.residual_jacobian.transpose() * p.residuals;
+  for (int i = 0; i < p.constraints.size(); ++i) {
+    const double s = p.constraints[i] + shift[i];
+    if (s > 0.0) g += rho * s * p.constraint_jacobian.row(i).transpose();
+  }
+  return g;
+}
+
+// Stops a pass as soon as a variable that was free at the start of the pass
+// lands on a bound: Ceres projects trust-region steps onto the box, and with
+// a bound active those projected steps crawl (tiny trust-region ratios).
+// The next pass holds that variable fixed instead.
+class NewBoundCallback final : public ceres::IterationCallback {
+ public:
+  NewBoundCallback(const double* z, const Eigen::VectorXd& lower,
+                   const Eigen::VectorXd& upper)
+      : z_(z), lower_(lower), upper_(upper) {
+    const int n = lower.size();
+    at_bound_.resize(n);
+    for (int i = 0; i < n; ++i) at_bound_[i] = AtBound(i);
+  }
+  ceres::CallbackReturnType operator()(
+      const ceres::IterationSummary& summary) override {
+    if (!summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    for (int i = 0; i < static_cast<int>(at_bound_.size()); ++i) {
+      if (!at_bound_[i] && AtBound(i)) {
+        hit_ = true;
+        return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+      }
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  bool hit() const { return hit_; }
+
+ private:
+  bool AtBound(int i) const { return z_[i] <= lower_[i] || z_[i] >= upper_[i]; }
+  const double* z_;
+  const Eigen::VectorXd& lower_;
+  const Eigen::VectorXd& upper_;
+  std::vector<bool> at_bound_;
+  bool hit_ = false;
+};
+
+// Variables on a bound whose gradient pushes out of the box: the active
+// bounds, held constant in the next pass.
+std::vector<int> ActiveBounds(const double* z, const Eigen::VectorXd& g,
+                              const Eigen::VectorXd& lower,
+                              const Eigen::VectorXd& upper) {
+  std::vector<int> active;
+  for (int i = 0; i < g.size(); ++i) {
+    if ((z[i] <= lower[i] && g[i] > 0.0) || (z[i] >= upper[i] && g[i] < 0.0)) {
+      active.push_back(i);
+    }
+  }
+  return active;
+}
+
 }  // namespace
 
 PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
@@ -69,24 +131,10 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
     result.message = "no residuals and no constraints";
     return result;
   }
-  if (evaluator->Evaluate(z, false) == nullptr) {
-    // Checked here so that Ceres does not log an error for it.
-    result.message = "the starting point cannot be evaluated";
-    return result;
-  }
+  const Eigen::VectorXd& lower = evaluator->lower();
+  const Eigen::VectorXd& upper = evaluator->upper();
+  WallTimer timer;
   PenalizedCostFunction cost(evaluator, rho, shift);
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  problem.AddResidualBlock(&cost, nullptr, z);
-  for (int i = 0; i < n; ++i) {
-    if (std::isfinite(evaluator->lower()[i])) {
-      problem.SetParameterLowerBound(z, i, evaluator->lower()[i]);
-    }
-    if (std::isfinite(evaluator->upper()[i])) {
-      problem.SetParameterUpperBound(z, i, evaluator->upper()[i]);
-    }
-  }
 
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
@@ -97,8 +145,6 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
       options.linear_solver == "dense_normal_cholesky"
           ? ceres::DENSE_NORMAL_CHOLESKY
           : ceres::DENSE_QR;
-  solver_options.max_num_iterations = max_iterations;
-  solver_options.max_solver_time_in_seconds = max_time_seconds;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = options.gradient_tolerance;
   solver_options.parameter_tolerance = options.parameter_tolerance;
@@ -106,29 +152,88 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   solver_options.minimizer_progress_to_stdout = options.verbose;
   solver_options.logging_type =
       options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
+  solver_options.update_state_every_iteration = true;
 
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  // Ceres lists iteration 0 (the starting point) too.
-  result.iterations =
-      summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
-  result.message = summary.message;
-  switch (summary.termination_type) {
-    case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS:
+  // Active-set passes: each pass is one Ceres solve with the active bounds
+  // held constant; a pass ends at convergence or when a new bound is hit.
+  // Every variable can enter and leave the active set; 2n + 2 passes bound
+  // the cycling, the iteration and time budgets bound the work.
+  const int max_passes = 2 * n + 2;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    const NlpEvaluator::Point* p = evaluator->Evaluate(z, true);
+    if (p == nullptr) {
+      result.outcome = PenalizedSolveResult::Outcome::kFailed;
+      result.message = pass == 0 ? "the starting point cannot be evaluated"
+                                 : "the iterate cannot be evaluated";
+      return result;
+    }
+    const std::vector<int> active =
+        ActiveBounds(z, PenalizedGradient(*p, rho, shift), lower, upper);
+    if (static_cast<int>(active.size()) == n) {
       result.outcome = PenalizedSolveResult::Outcome::kConverged;
-      break;
-    case ceres::NO_CONVERGENCE:
-      // Ceres reports both caps as NO_CONVERGENCE; the iteration count
-      // tells them apart.
-      result.outcome = result.iterations >= max_iterations
+      result.message = "all variables on active bounds";
+      return result;
+    }
+    const int iterations_left = max_iterations - result.iterations;
+    const double time_left = max_time_seconds - timer.Seconds();
+    if (iterations_left <= 0 || time_left <= 0.0) {
+      result.outcome = iterations_left <= 0
                            ? PenalizedSolveResult::Outcome::kMaxIterations
                            : PenalizedSolveResult::Outcome::kMaxTime;
-      break;
-    default:
-      result.outcome = PenalizedSolveResult::Outcome::kFailed;
-      break;
+      return result;
+    }
+
+    ceres::Problem::Options problem_options;
+    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    problem.AddResidualBlock(&cost, nullptr, z);
+    std::unique_ptr<ceres::SubsetManifold> manifold;
+    if (!active.empty()) {
+      manifold = std::make_unique<ceres::SubsetManifold>(n, active);
+      problem.SetManifold(z, manifold.get());
+    }
+    for (int i = 0; i < n; ++i) {
+      if (std::isfinite(lower[i]))
+        problem.SetParameterLowerBound(z, i, lower[i]);
+      if (std::isfinite(upper[i]))
+        problem.SetParameterUpperBound(z, i, upper[i]);
+    }
+    NewBoundCallback callback(z, lower, upper);
+    solver_options.callbacks = {&callback};
+    solver_options.max_num_iterations = iterations_left;
+    solver_options.max_solver_time_in_seconds = time_left;
+
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    // Ceres lists iteration 0 (the starting point) too.
+    result.iterations +=
+        summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
+    result.message = summary.message;
+    switch (summary.termination_type) {
+      case ceres::CONVERGENCE:
+        result.outcome = PenalizedSolveResult::Outcome::kConverged;
+        return result;
+      case ceres::USER_SUCCESS:
+        if (!callback.hit()) {
+          result.outcome = PenalizedSolveResult::Outcome::kConverged;
+          return result;
+        }
+        break;  // A new bound: next pass.
+      case ceres::NO_CONVERGENCE:
+        // Ceres reports both caps as NO_CONVERGENCE; the iteration count
+        // tells them apart.
+        result.outcome = result.iterations >= max_iterations
+                             ? PenalizedSolveResult::Outcome::kMaxIterations
+                             : PenalizedSolveResult::Outcome::kMaxTime;
+        return result;
+      default:
+        result.outcome = PenalizedSolveResult::Outcome::kFailed;
+        return result;
+    }
   }
+  result.outcome = PenalizedSolveResult::Outcome::kMaxIterations;
+  result.message = "active-set passes exhausted";
   return result;
 }
 

@@ -312,6 +312,7 @@ class IpoptSolver final : public NlpSolver {
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
     o->SetIntegerValue("print_level", options_.verbose ? 5 : 0);
     o->SetStringValue("sb", "yes");
+    if (options_.verbose) o->SetStringValue("print_timing_statistics", "yes");
     o->SetIntegerValue("max_iter", options_.max_iterations);
     o->SetNumericValue("max_cpu_time", options_.max_time_seconds);
     o->SetNumericValue("tol", options_.ipopt_tolerance);

@@ -427,6 +427,24 @@ TEST_P(ExactNlpSolverTest, WarmStartFromTheSolutionNeedsFewerIterations) {
   EXPECT_NEAR(hot.cost, cold.cost, 1e-3 * cold.cost);
 }
 
+TEST_P(ExactNlpSolverTest, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
+  NlpSolverOptions options;
+  options.max_iterations = 500;
+  auto solver = MakeSolver(GetParam(), options);
+  ASSERT_NE(solver, nullptr);
+  DoubleIntegratorMpc problem;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+  SolverWarmStart warm;
+  const SolverSummary cold = solver->Solve(problem, z.data(), &warm);
+  ASSERT_EQ(cold.termination, SolverTermination::kConverged)
+      << cold.BriefReport();
+  const SolverSummary hot = solver->Solve(problem, z.data(), &warm);
+  ASSERT_EQ(hot.termination, SolverTermination::kConverged)
+      << hot.BriefReport();
+  EXPECT_LT(hot.iterations, cold.iterations);
+  EXPECT_NEAR(hot.cost, cold.cost, 1e-4 * cold.cost);
+}
+
 INSTANTIATE_TEST_SUITE_P(ExactSolvers, ExactNlpSolverTest,
                          ::testing::ValuesIn(ExactSolverNames()),
                          [](const auto& info) { return info.param; });
@@ -450,12 +468,7 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheDiskRosenbrock) {
   EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
 
-// On the obstacle MPC the Gauss-Newton inner solves crawl along the obstacle
-// (the constraint curvature is missing from J^T J and the active stage
-// switches), so the AL may stop at its caps slightly above IPOPT's optimum:
-// what holds is feasibility, no better cost than the reference, and a gap of
-// a few percent at most.
-TEST(CeresAlSolver, StaysFeasibleAndCloseToIpoptOnTheObstacleMpc) {
+TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
   NlpSolverOptions options;
   options.max_iterations = 500;
@@ -466,30 +479,13 @@ TEST(CeresAlSolver, StaysFeasibleAndCloseToIpoptOnTheObstacleMpc) {
     ASSERT_NE(solver, nullptr);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
     const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
-    EXPECT_NE(s.termination, SolverTermination::kFailed) << s.BriefReport();
-    EXPECT_NE(s.termination, SolverTermination::kInfeasible) << s.BriefReport();
+    EXPECT_EQ(s.termination, SolverTermination::kConverged)
+        << name << ": " << s.BriefReport();
     EXPECT_TRUE(FiniteAndInBounds(problem, z));
     EXPECT_LE(Violation(problem, z), 1e-4) << name;
     costs[k++] = Cost(problem, z);
   }
-  EXPECT_GE(costs[0], costs[1] * (1.0 - 1e-6));
-  EXPECT_LT(costs[0], 1.03 * costs[1]);
-}
-
-TEST(IpoptSolver, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
-  DoubleIntegratorMpc problem;
-  auto solver = MakeSolver("ipopt");
-  ASSERT_NE(solver, nullptr);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
-  SolverWarmStart warm;
-  const SolverSummary cold = solver->Solve(problem, z.data(), &warm);
-  ASSERT_EQ(cold.termination, SolverTermination::kConverged)
-      << cold.BriefReport();
-  const SolverSummary hot = solver->Solve(problem, z.data(), &warm);
-  ASSERT_EQ(hot.termination, SolverTermination::kConverged)
-      << hot.BriefReport();
-  EXPECT_LT(hot.iterations, cold.iterations);
-  EXPECT_NEAR(hot.cost, cold.cost, 1e-4 * cold.cost);
+  EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
 
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
