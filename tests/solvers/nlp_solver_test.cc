@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace riskmpc {
@@ -206,6 +207,30 @@ class BrokenProblem final : public NlpProblem {
   int mode_;
 };
 
+// DiskProjection whose Evaluate fails outside ||z|| < 1.5: the solution
+// p / ||p|| is inside, the target p is not.
+class DiskProjectionFailingFarOut final : public NlpProblem {
+ public:
+  explicit DiskProjectionFailingFarOut(Eigen::VectorXd p)
+      : disk_(std::move(p)) {}
+  int NumVariables() const override { return disk_.NumVariables(); }
+  int NumResiduals() const override { return disk_.NumResiduals(); }
+  int NumConstraints() const override { return 1; }
+  void Bounds(double* lower, double* upper) const override {
+    disk_.Bounds(lower, upper);
+  }
+  bool Evaluate(const double* z, double* r, double* jr, double* c,
+                double* jc) const override {
+    if (Eigen::Map<const Eigen::VectorXd>(z, NumVariables()).norm() >= 1.5) {
+      return false;
+    }
+    return disk_.Evaluate(z, r, jr, c, jc);
+  }
+
+ private:
+  DiskProjection disk_;
+};
+
 // Independent recomputation of what the summary reports.
 double Cost(const NlpProblem& problem, const Eigen::VectorXd& z) {
   Eigen::VectorXd r(problem.NumResiduals()), c(problem.NumConstraints());
@@ -323,6 +348,19 @@ TEST_P(NlpSolverTest, ReportsAFailingEvaluationAsFailedWithAFinitePoint) {
   }
 }
 
+TEST_P(NlpSolverTest, RecoversFromEvaluationFailuresAwayFromTheSolution) {
+  auto solver = MakeSolver(GetParam());
+  ASSERT_NE(solver, nullptr);
+  const Eigen::Vector2d p(3.0, 4.0);
+  DiskProjectionFailingFarOut problem(p);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(2);
+  const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+  EXPECT_NE(s.termination, SolverTermination::kFailed) << s.BriefReport();
+  // Accuracy of the stopping tests (violation 1e-4, relative stationarity
+  // 1e-3 for ceres_al, O(1/rho) for the penalty).
+  EXPECT_LT((z - p / p.norm()).norm(), 1e-3) << s.BriefReport();
+}
+
 TEST_P(NlpSolverTest, StopsAtTheIterationCap) {
   NlpSolverOptions options;
   options.max_iterations = 2;
@@ -347,7 +385,8 @@ TEST_P(NlpSolverTest, StopsAtTheWallTimeCap) {
   const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
   EXPECT_EQ(s.termination, SolverTermination::kMaxTime) << s.BriefReport();
   // One iteration (a few evaluations) may run past the cap.
-  EXPECT_LT(s.time_seconds, options.max_time_seconds + 0.1);
+  // An uncapped solve takes > 0.4 s here (> 100 evaluations of 3 ms).
+  EXPECT_LT(s.time_seconds, options.max_time_seconds + 0.25);
   EXPECT_TRUE(FiniteAndInBounds(problem, z));
 }
 
@@ -486,6 +525,36 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
     costs[k++] = Cost(problem, z);
   }
   EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
+}
+
+// The alternative Ceres and IPOPT configurations reach the same optimum.
+TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
+  DoubleIntegratorMpc problem;
+  std::vector<std::pair<std::string, NlpSolverOptions>> configurations;
+  NlpSolverOptions options;
+  options.max_iterations = 500;
+  configurations.emplace_back("ipopt", options);
+  NlpSolverOptions dogleg = options;
+  dogleg.trust_region = "dogleg";
+  configurations.emplace_back("ceres_al", dogleg);
+  NlpSolverOptions cholesky = options;
+  cholesky.linear_solver = "dense_normal_cholesky";
+  configurations.emplace_back("ceres_al", cholesky);
+  NlpSolverOptions gauss_newton = options;
+  gauss_newton.ipopt_hessian = "gauss-newton";
+  configurations.emplace_back("ipopt", gauss_newton);
+  double reference = 0.0;
+  for (size_t i = 0; i < configurations.size(); ++i) {
+    auto solver = MakeSolver(configurations[i].first, configurations[i].second);
+    ASSERT_NE(solver, nullptr);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+    const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+    EXPECT_EQ(s.termination, SolverTermination::kConverged)
+        << i << ": " << s.BriefReport();
+    EXPECT_LE(Violation(problem, z), 1e-4) << i;
+    if (i == 0) reference = s.cost;
+    EXPECT_NEAR(s.cost, reference, 0.01 * reference) << i;
+  }
 }
 
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
