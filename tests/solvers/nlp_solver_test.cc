@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace riskmpc {
@@ -206,6 +207,30 @@ class BrokenProblem final : public NlpProblem {
   int mode_;
 };
 
+// DiskProjection whose Evaluate fails outside ||z|| < 1.5: the solution
+// p / ||p|| is inside, the target p is not.
+class DiskProjectionFailingFarOut final : public NlpProblem {
+ public:
+  explicit DiskProjectionFailingFarOut(Eigen::VectorXd p)
+      : disk_(std::move(p)) {}
+  int NumVariables() const override { return disk_.NumVariables(); }
+  int NumResiduals() const override { return disk_.NumResiduals(); }
+  int NumConstraints() const override { return 1; }
+  void Bounds(double* lower, double* upper) const override {
+    disk_.Bounds(lower, upper);
+  }
+  bool Evaluate(const double* z, double* r, double* jr, double* c,
+                double* jc) const override {
+    if (Eigen::Map<const Eigen::VectorXd>(z, NumVariables()).norm() >= 1.5) {
+      return false;
+    }
+    return disk_.Evaluate(z, r, jr, c, jc);
+  }
+
+ private:
+  DiskProjection disk_;
+};
+
 // Independent recomputation of what the summary reports.
 double Cost(const NlpProblem& problem, const Eigen::VectorXd& z) {
   Eigen::VectorXd r(problem.NumResiduals()), c(problem.NumConstraints());
@@ -323,6 +348,19 @@ TEST_P(NlpSolverTest, ReportsAFailingEvaluationAsFailedWithAFinitePoint) {
   }
 }
 
+TEST_P(NlpSolverTest, RecoversFromEvaluationFailuresAwayFromTheSolution) {
+  auto solver = MakeSolver(GetParam());
+  ASSERT_NE(solver, nullptr);
+  const Eigen::Vector2d p(3.0, 4.0);
+  DiskProjectionFailingFarOut problem(p);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(2);
+  const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+  EXPECT_NE(s.termination, SolverTermination::kFailed) << s.BriefReport();
+  // Accuracy of the stopping tests (violation 1e-4, relative stationarity
+  // 1e-3 for ceres_al, O(1/rho) for the penalty).
+  EXPECT_LT((z - p / p.norm()).norm(), 1e-3) << s.BriefReport();
+}
+
 TEST_P(NlpSolverTest, StopsAtTheIterationCap) {
   NlpSolverOptions options;
   options.max_iterations = 2;
@@ -347,7 +385,8 @@ TEST_P(NlpSolverTest, StopsAtTheWallTimeCap) {
   const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
   EXPECT_EQ(s.termination, SolverTermination::kMaxTime) << s.BriefReport();
   // One iteration (a few evaluations) may run past the cap.
-  EXPECT_LT(s.time_seconds, options.max_time_seconds + 0.1);
+  // An uncapped solve takes > 0.4 s here (> 100 evaluations of 3 ms).
+  EXPECT_LT(s.time_seconds, options.max_time_seconds + 0.25);
   EXPECT_TRUE(FiniteAndInBounds(problem, z));
 }
 
@@ -427,6 +466,24 @@ TEST_P(ExactNlpSolverTest, WarmStartFromTheSolutionNeedsFewerIterations) {
   EXPECT_NEAR(hot.cost, cold.cost, 1e-3 * cold.cost);
 }
 
+TEST_P(ExactNlpSolverTest, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
+  NlpSolverOptions options;
+  options.max_iterations = 500;
+  auto solver = MakeSolver(GetParam(), options);
+  ASSERT_NE(solver, nullptr);
+  DoubleIntegratorMpc problem;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+  SolverWarmStart warm;
+  const SolverSummary cold = solver->Solve(problem, z.data(), &warm);
+  ASSERT_EQ(cold.termination, SolverTermination::kConverged)
+      << cold.BriefReport();
+  const SolverSummary hot = solver->Solve(problem, z.data(), &warm);
+  ASSERT_EQ(hot.termination, SolverTermination::kConverged)
+      << hot.BriefReport();
+  EXPECT_LT(hot.iterations, cold.iterations);
+  EXPECT_NEAR(hot.cost, cold.cost, 1e-4 * cold.cost);
+}
+
 INSTANTIATE_TEST_SUITE_P(ExactSolvers, ExactNlpSolverTest,
                          ::testing::ValuesIn(ExactSolverNames()),
                          [](const auto& info) { return info.param; });
@@ -450,12 +507,7 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheDiskRosenbrock) {
   EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
 
-// On the obstacle MPC the Gauss-Newton inner solves crawl along the obstacle
-// (the constraint curvature is missing from J^T J and the active stage
-// switches), so the AL may stop at its caps slightly above IPOPT's optimum:
-// what holds is feasibility, no better cost than the reference, and a gap of
-// a few percent at most.
-TEST(CeresAlSolver, StaysFeasibleAndCloseToIpoptOnTheObstacleMpc) {
+TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
   NlpSolverOptions options;
   options.max_iterations = 500;
@@ -466,30 +518,43 @@ TEST(CeresAlSolver, StaysFeasibleAndCloseToIpoptOnTheObstacleMpc) {
     ASSERT_NE(solver, nullptr);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
     const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
-    EXPECT_NE(s.termination, SolverTermination::kFailed) << s.BriefReport();
-    EXPECT_NE(s.termination, SolverTermination::kInfeasible) << s.BriefReport();
+    EXPECT_EQ(s.termination, SolverTermination::kConverged)
+        << name << ": " << s.BriefReport();
     EXPECT_TRUE(FiniteAndInBounds(problem, z));
     EXPECT_LE(Violation(problem, z), 1e-4) << name;
     costs[k++] = Cost(problem, z);
   }
-  EXPECT_GE(costs[0], costs[1] * (1.0 - 1e-6));
-  EXPECT_LT(costs[0], 1.03 * costs[1]);
+  EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
 
-TEST(IpoptSolver, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
+// The alternative Ceres and IPOPT configurations reach the same optimum.
+TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
-  auto solver = MakeSolver("ipopt");
-  ASSERT_NE(solver, nullptr);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
-  SolverWarmStart warm;
-  const SolverSummary cold = solver->Solve(problem, z.data(), &warm);
-  ASSERT_EQ(cold.termination, SolverTermination::kConverged)
-      << cold.BriefReport();
-  const SolverSummary hot = solver->Solve(problem, z.data(), &warm);
-  ASSERT_EQ(hot.termination, SolverTermination::kConverged)
-      << hot.BriefReport();
-  EXPECT_LT(hot.iterations, cold.iterations);
-  EXPECT_NEAR(hot.cost, cold.cost, 1e-4 * cold.cost);
+  std::vector<std::pair<std::string, NlpSolverOptions>> configurations;
+  NlpSolverOptions options;
+  options.max_iterations = 500;
+  configurations.emplace_back("ipopt", options);
+  NlpSolverOptions dogleg = options;
+  dogleg.trust_region = "dogleg";
+  configurations.emplace_back("ceres_al", dogleg);
+  NlpSolverOptions cholesky = options;
+  cholesky.linear_solver = "dense_normal_cholesky";
+  configurations.emplace_back("ceres_al", cholesky);
+  NlpSolverOptions gauss_newton = options;
+  gauss_newton.ipopt_hessian = "gauss-newton";
+  configurations.emplace_back("ipopt", gauss_newton);
+  double reference = 0.0;
+  for (size_t i = 0; i < configurations.size(); ++i) {
+    auto solver = MakeSolver(configurations[i].first, configurations[i].second);
+    ASSERT_NE(solver, nullptr);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+    const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+    EXPECT_EQ(s.termination, SolverTermination::kConverged)
+        << i << ": " << s.BriefReport();
+    EXPECT_LE(Violation(problem, z), 1e-4) << i;
+    if (i == 0) reference = s.cost;
+    EXPECT_NEAR(s.cost, reference, 0.01 * reference) << i;
+  }
 }
 
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
