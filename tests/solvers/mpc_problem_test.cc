@@ -67,7 +67,7 @@ std::unique_ptr<Instance> MakeInstance(bool with_obstacle, bool learned) {
   s.propagation.x0 = EgoState(0, 0, 0, 5.0);
   s.propagation.horizon = kHorizon;
   for (int k = 0; k <= kHorizon; ++k) {
-    s.reference.push_back(EgoState(0.5 * (k + 1), 0, 0, 5.0));
+    s.reference.push_back(EgoState(0.5 * k, 0, 0, 5.0));
     s.lane_centres.push_back(Eigen::Vector2d(0.5 * k, 0));
     s.lane_normals.push_back(Eigen::Vector2d(0, 1));
   }
@@ -76,9 +76,9 @@ std::unique_ptr<Instance> MakeInstance(bool with_obstacle, bool learned) {
   if (with_obstacle) {
     ObstacleForecast f;
     for (int k = 0; k <= kHorizon; ++k) {
-      f.means.push_back(ObstacleState(9.0 + 0.1 * k, 0.8, 0, 1.0));
+      f.means.push_back(ObstacleState(11.0 + 0.1 * k, 1.0, 0, 1.0));
       StateMatrix c = StateMatrix::Zero();
-      c(0, 0) = c(1, 1) = 0.01 * k;
+      c(0, 0) = c(1, 1) = 0.002 * k;
       f.covariances.push_back(c);
     }
     s.propagation.obstacles.push_back(f);
@@ -172,6 +172,7 @@ double SolveCost(const std::string& solver_name, const MpcProblem& problem,
   NlpSolverOptions so;
   so.max_iterations = 200;
   so.max_time_seconds = 20.0;
+  so.verbose = getenv("MPC_VERBOSE") != nullptr;
   auto solver = CreateNlpSolver(solver_name, so, &error);
   EXPECT_TRUE(solver) << error;
   z->setZero(problem.NumVariables());
