@@ -56,6 +56,9 @@ class PenalizedCostFunction final : public ceres::CostFunction {
   const Eigen::VectorXd& shift_;
 };
 
+// Relative inward gradient above which a held bound is released.
+constexpr double kReleaseTolerance = 1e-6;
+
 // Gradient of 1/2||r||^2 + rho/2 sum max(0, c + shift)^2 at a point.
 Eigen::VectorXd PenalizedGradient(const NlpEvaluator::Point& p, double rho,
                                   const Eigen::VectorXd& shift) {
@@ -67,31 +70,50 @@ Eigen::VectorXd PenalizedGradient(const NlpEvaluator::Point& p, double rho,
   return g;
 }
 
-// Stops a pass as soon as a variable that was free at the start of the pass
-// lands on a bound: Ceres projects trust-region steps onto the box, and with
-// a bound active those projected steps crawl (tiny trust-region ratios).
-// The next pass holds that variable fixed instead.
-class NewBoundCallback final : public ceres::IterationCallback {
+// Ends a pass when the active set should change. Ceres clamps each
+// trust-region step to the box; a variable pushed against a bound that is not
+// held constant makes the steps crawl (trust-region ratios ~0.1, the radius
+// shrinking for dozens of iterations). So a pass stops as soon as a free
+// variable lands on a bound, or when a free variable sits on a bound through
+// kCrawlSteps poor steps; the next pass holds such variables constant.
+class ActiveSetCallback final : public ceres::IterationCallback {
  public:
-  NewBoundCallback(const double* z, const Eigen::VectorXd& lower,
-                   const Eigen::VectorXd& upper)
+  static constexpr int kCrawlSteps = 3;
+
+  ActiveSetCallback(const double* z, const Eigen::VectorXd& lower,
+                    const Eigen::VectorXd& upper, const std::vector<int>& fixed)
       : z_(z), lower_(lower), upper_(upper) {
     const int n = lower.size();
     at_bound_.resize(n);
+    fixed_.assign(n, false);
+    for (int i : fixed) fixed_[i] = true;
     for (int i = 0; i < n; ++i) at_bound_[i] = AtBound(i);
   }
+
   ceres::CallbackReturnType operator()(
       const ceres::IterationSummary& summary) override {
-    if (!summary.step_is_successful) return ceres::SOLVER_CONTINUE;
+    if (summary.iteration == 0 || !summary.step_is_successful) {
+      return ceres::SOLVER_CONTINUE;
+    }
+    bool free_on_bound = false;
     for (int i = 0; i < static_cast<int>(at_bound_.size()); ++i) {
-      if (!at_bound_[i] && AtBound(i)) {
-        hit_ = true;
+      if (fixed_[i] || !AtBound(i)) continue;
+      if (!at_bound_[i]) {
+        stopped_ = true;
         return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
       }
+      free_on_bound = true;
+    }
+    crawl_ = free_on_bound && summary.relative_decrease < 0.25 ? crawl_ + 1 : 0;
+    if (crawl_ >= kCrawlSteps) {
+      stopped_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     }
     return ceres::SOLVER_CONTINUE;
   }
-  bool hit() const { return hit_; }
+
+  // True when the pass was ended by this callback.
+  bool stopped() const { return stopped_; }
 
  private:
   bool AtBound(int i) const { return z_[i] <= lower_[i] || z_[i] >= upper_[i]; }
@@ -99,21 +121,43 @@ class NewBoundCallback final : public ceres::IterationCallback {
   const Eigen::VectorXd& lower_;
   const Eigen::VectorXd& upper_;
   std::vector<bool> at_bound_;
-  bool hit_ = false;
+  std::vector<bool> fixed_;
+  int crawl_ = 0;
+  bool stopped_ = false;
 };
 
-// Variables on a bound whose gradient pushes out of the box: the active
-// bounds, held constant in the next pass.
+// The active bounds for the next pass: variables on a bound whose gradient
+// pushes out of the box and, after a pass stopped by the callback, every
+// variable on a bound (the step pushed it there; if the gradient disagrees
+// it is released again by the following pass).
 std::vector<int> ActiveBounds(const double* z, const Eigen::VectorXd& g,
                               const Eigen::VectorXd& lower,
-                              const Eigen::VectorXd& upper) {
+                              const Eigen::VectorXd& upper,
+                              bool all_on_bounds) {
   std::vector<int> active;
   for (int i = 0; i < g.size(); ++i) {
-    if ((z[i] <= lower[i] && g[i] > 0.0) || (z[i] >= upper[i] && g[i] < 0.0)) {
+    const bool on_lower = z[i] <= lower[i];
+    const bool on_upper = z[i] >= upper[i];
+    if ((on_lower && (all_on_bounds || g[i] > 0.0)) ||
+        (on_upper && (all_on_bounds || g[i] < 0.0))) {
       active.push_back(i);
     }
   }
   return active;
+}
+
+// A held variable whose gradient now points into the box: holding it is no
+// longer optimal.
+bool HeldBoundReleases(const double* z, const Eigen::VectorXd& g,
+                       const Eigen::VectorXd& lower,
+                       const Eigen::VectorXd& upper,
+                       const std::vector<int>& held) {
+  const double scale = std::max(1.0, g.lpNorm<Eigen::Infinity>());
+  for (int i : held) {
+    const double inward = z[i] <= lower[i] ? -g[i] : g[i];
+    if (inward > kReleaseTolerance * scale) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -159,6 +203,8 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   // Every variable can enter and leave the active set; 2n + 2 passes bound
   // the cycling, the iteration and time budgets bound the work.
   const int max_passes = 2 * n + 2;
+  bool stopped_by_callback = false;
+  bool last_pass_converged = false;
   for (int pass = 0; pass < max_passes; ++pass) {
     const NlpEvaluator::Point* p = evaluator->Evaluate(z, true);
     if (p == nullptr) {
@@ -168,7 +214,8 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
       return result;
     }
     const std::vector<int> active =
-        ActiveBounds(z, PenalizedGradient(*p, rho, shift), lower, upper);
+        ActiveBounds(z, PenalizedGradient(*p, rho, shift), lower, upper,
+                     stopped_by_callback);
     if (static_cast<int>(active.size()) == n) {
       result.outcome = PenalizedSolveResult::Outcome::kConverged;
       result.message = "all variables on active bounds";
@@ -194,12 +241,14 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
       problem.SetManifold(z, manifold.get());
     }
     for (int i = 0; i < n; ++i) {
-      if (std::isfinite(lower[i]))
+      if (std::isfinite(lower[i])) {
         problem.SetParameterLowerBound(z, i, lower[i]);
-      if (std::isfinite(upper[i]))
+      }
+      if (std::isfinite(upper[i])) {
         problem.SetParameterUpperBound(z, i, upper[i]);
+      }
     }
-    NewBoundCallback callback(z, lower, upper);
+    ActiveSetCallback callback(z, lower, upper, active);
     solver_options.callbacks = {&callback};
     solver_options.max_num_iterations = iterations_left;
     solver_options.max_solver_time_in_seconds = time_left;
@@ -210,16 +259,23 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
     result.iterations +=
         summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
     result.message = summary.message;
+    stopped_by_callback = callback.stopped();
+    last_pass_converged = false;
     switch (summary.termination_type) {
       case ceres::CONVERGENCE:
+      case ceres::USER_SUCCESS: {
+        if (stopped_by_callback) break;  // Next pass, new active set.
+        last_pass_converged = true;
+        // Converged with these bounds held; done unless one should be let go.
+        const NlpEvaluator::Point* q = evaluator->Evaluate(z, true);
+        if (q != nullptr &&
+            HeldBoundReleases(z, PenalizedGradient(*q, rho, shift), lower,
+                              upper, active)) {
+          break;
+        }
         result.outcome = PenalizedSolveResult::Outcome::kConverged;
         return result;
-      case ceres::USER_SUCCESS:
-        if (!callback.hit()) {
-          result.outcome = PenalizedSolveResult::Outcome::kConverged;
-          return result;
-        }
-        break;  // A new bound: next pass.
+      }
       case ceres::NO_CONVERGENCE:
         // Ceres reports both caps as NO_CONVERGENCE; the iteration count
         // tells them apart.
@@ -231,6 +287,10 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
         result.outcome = PenalizedSolveResult::Outcome::kFailed;
         return result;
     }
+  }
+  if (last_pass_converged) {
+    result.outcome = PenalizedSolveResult::Outcome::kConverged;
+    return result;
   }
   result.outcome = PenalizedSolveResult::Outcome::kMaxIterations;
   result.message = "active-set passes exhausted";
