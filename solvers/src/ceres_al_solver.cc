@@ -67,6 +67,8 @@ class CeresAlSolver final : public NlpSolver {
       warm->multipliers = lambda;
       warm->penalty = rho;
     }
+    summary.message +=
+        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
     summary.time_seconds = timer.Seconds();
     return summary;
   }
@@ -77,7 +79,6 @@ class CeresAlSolver final : public NlpSolver {
     const double tol = options_.constraint_tolerance;
     double previous_violation = std::numeric_limits<double>::infinity();
     int stalled = 0;
-    std::string last_message;
     for (int outer = 0; outer < options_.al_max_outer_iterations; ++outer) {
       const int iterations_left = options_.max_iterations - summary->iterations;
       const double time_left = options_.max_time_seconds - timer.Seconds();
@@ -95,7 +96,6 @@ class CeresAlSolver final : public NlpSolver {
           evaluator, *rho, shift, options_, iterations_left, time_left, z);
       summary->iterations += inner.iterations;
       summary->outer_iterations = outer + 1;
-      last_message = inner.message;
       evaluator->Project(z);
       const NlpEvaluator::Point* p =
           inner.outcome == PenalizedSolveResult::Outcome::kFailed

@@ -65,6 +65,8 @@ class CeresPenaltySolver final : public NlpSolver {
       FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
                    &summary);
     }
+    summary.message +=
+        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
     summary.time_seconds = timer.Seconds();
     return summary;
   }

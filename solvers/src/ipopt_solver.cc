@@ -290,6 +290,8 @@ class IpoptSolver final : public NlpSolver {
       FinishFailed(&evaluator, "IPOPT threw a non-standard exception", z,
                    &summary);
     }
+    summary.message +=
+        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
     summary.time_seconds = timer.Seconds();
     return summary;
   }
@@ -320,6 +322,8 @@ class IpoptSolver final : public NlpSolver {
     o->SetStringValue(
         "hessian_approximation",
         options_.ipopt_hessian == "gauss-newton" ? "exact" : "limited-memory");
+    o->SetIntegerValue("limited_memory_max_history",
+                       options_.ipopt_limited_memory_history);
     if (warm_start) {
       // Start close to the previous central path rather than re-centering.
       o->SetStringValue("warm_start_init_point", "yes");

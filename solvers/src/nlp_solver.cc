@@ -93,6 +93,10 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
   if (!(ipopt_tolerance > 0.0)) {
     return fail("ipopt_tolerance must be > 0, got " + number(ipopt_tolerance));
   }
+  if (ipopt_limited_memory_history < 1) {
+    return fail("ipopt_limited_memory_history must be >= 1, got " +
+                std::to_string(ipopt_limited_memory_history));
+  }
   if (ipopt_hessian != "limited-memory" && ipopt_hessian != "gauss-newton") {
     return fail("ipopt_hessian must be limited-memory or gauss-newton, got '" +
                 ipopt_hessian + "'");

@@ -611,6 +611,8 @@ TEST(NlpSolverOptions, RejectsBadValuesNamingTheField) {
       {[](NlpSolverOptions* o) { o->al_penalty_growth = 1.0; },
        "al_penalty_growth"},
       {[](NlpSolverOptions* o) { o->al_max_penalty = 1.0; }, "al_max_penalty"},
+      {[](NlpSolverOptions* o) { o->ipopt_limited_memory_history = 0; },
+       "ipopt_limited_memory_history"},
       {[](NlpSolverOptions* o) { o->ipopt_hessian = "bfgs"; }, "ipopt_hessian"},
   };
   EXPECT_TRUE(NlpSolverOptions().IsValid(nullptr));

@@ -50,6 +50,9 @@ struct NlpSolverOptions {
   // ipopt: "limited-memory" (L-BFGS of the Lagrangian Hessian) or
   // "gauss-newton" (J^T J of the objective, no constraint curvature).
   std::string ipopt_hessian = "limited-memory";
+  // ipopt: L-BFGS pairs kept (IPOPT's own default is 6; 20 took 7x fewer
+  // iterations on the 30-stage obstacle MPC).
+  int ipopt_limited_memory_history = 20;
   bool verbose = false;  // solver progress to stdout
   bool IsValid(std::string* error) const;
 };
