@@ -120,8 +120,9 @@ class DiskRosenbrock final : public NlpProblem {
 // inputs; residuals are the position errors and the weighted inputs.
 class DoubleIntegratorMpc final : public NlpProblem {
  public:
-  explicit DoubleIntegratorMpc(int steps = 20, double sleep_seconds = 0.0)
-      : steps_(steps), sleep_seconds_(sleep_seconds) {}
+  explicit DoubleIntegratorMpc(int steps = 20, double sleep_seconds = 0.0,
+                               double goal_y = 0.0)
+      : steps_(steps), sleep_seconds_(sleep_seconds), goal_y_(goal_y) {}
   int NumVariables() const override { return 2 * steps_; }
   int NumResiduals() const override { return 4 * steps_; }
   int NumConstraints() const override { return steps_; }
@@ -136,7 +137,7 @@ class DoubleIntegratorMpc final : public NlpProblem {
           std::chrono::duration<double>(sleep_seconds_));
     }
     const int n = 2 * steps_;
-    const Eigen::Vector2d goal(5.0, 0.0), obstacle(2.5, -0.3);
+    const Eigen::Vector2d goal(5.0, goal_y_), obstacle(2.5, -0.3);
     if (jr) std::fill(jr, jr + 4 * steps_ * n, 0.0);
     if (jc) std::fill(jc, jc + steps_ * n, 0.0);
     for (int k = 1; k <= steps_; ++k) {
@@ -179,6 +180,7 @@ class DoubleIntegratorMpc final : public NlpProblem {
   static constexpr double kInputWeight = 0.3;
   int steps_;
   double sleep_seconds_;
+  double goal_y_;
 };
 
 // Evaluate fails everywhere (mode 0) or returns NaN residuals (mode 1).
@@ -482,6 +484,30 @@ TEST_P(ExactNlpSolverTest, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
       << hot.BriefReport();
   EXPECT_LT(hot.iterations, cold.iterations);
   EXPECT_NEAR(hot.cost, cold.cost, 1e-4 * cold.cost);
+}
+
+// The closed-loop case: the next problem differs a little from the last one.
+TEST_P(ExactNlpSolverTest, WarmStartOnAPerturbedMpcNeedsFewerIterations) {
+  NlpSolverOptions options;
+  options.max_iterations = 500;
+  auto solver = MakeSolver(GetParam(), options);
+  ASSERT_NE(solver, nullptr);
+  DoubleIntegratorMpc first(20, 0.0, /*goal_y=*/0.0);
+  DoubleIntegratorMpc second(20, 0.0, /*goal_y=*/0.1);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(first.NumVariables());
+  SolverWarmStart warm;
+  ASSERT_EQ(solver->Solve(first, z.data(), &warm).termination,
+            SolverTermination::kConverged);
+  const SolverSummary hot = solver->Solve(second, z.data(), &warm);
+  Eigen::VectorXd z_cold = Eigen::VectorXd::Zero(second.NumVariables());
+  const SolverSummary cold = solver->Solve(second, z_cold.data(), nullptr);
+  ASSERT_EQ(hot.termination, SolverTermination::kConverged)
+      << hot.BriefReport();
+  ASSERT_EQ(cold.termination, SolverTermination::kConverged)
+      << cold.BriefReport();
+  EXPECT_LT(hot.iterations, cold.iterations)
+      << cold.BriefReport() << " | " << hot.BriefReport();
+  EXPECT_NEAR(hot.cost, cold.cost, 0.01 * cold.cost);
 }
 
 INSTANTIATE_TEST_SUITE_P(ExactSolvers, ExactNlpSolverTest,
