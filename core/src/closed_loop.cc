@@ -183,6 +183,9 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       j["stage_time_ms"] = ms;
       j["fallback"] = report.fallback;
       j["termination"] = report.termination;
+      j["iterations"] = report.iterations;
+      j["evaluations"] = report.evaluations;
+      j["message"] = report.message;
       j["predicted_ego"] = nlohmann::json::array();
       for (const EgoState& m : report.predicted_ego) {
         j["predicted_ego"].push_back({m[0], m[1]});

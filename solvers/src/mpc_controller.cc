@@ -326,7 +326,9 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   if (warm_.multipliers.size() != problem.NumConstraints()) {
     warm_ = SolverWarmStart();
   }
+  const int propagations_before = problem.num_propagations();
   const SolverSummary summary = solver_->Solve(problem, z.data(), &warm_);
+  report->evaluations = problem.num_propagations() - propagations_before;
   report->iterations = summary.iterations;
   report->termination = ToString(summary.termination);
 

@@ -31,6 +31,7 @@ struct PredictedObstacle {
 struct StageReport {
   double solve_time_s = 0.0;     // controller wall time for this stage
   int iterations = 0;
+  int evaluations = 0;           // model evaluations (propagations) by the solve
   std::string termination;       // solver termination, or "none"
   double max_violation = 0.0;    // of the solved problem's constraints
   bool fallback = false;         // the fallback control was applied
