@@ -13,3 +13,14 @@ foreach(subject gp propagation risk mpc)
     endif()
   endif()
 endforeach()
+
+# The ablation runner: a small library (so that tests can drive it) and the
+# build/bench/ablation binary.
+add_library(riskmpc_ablation STATIC ablation_runner.cc)
+target_include_directories(riskmpc_ablation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(riskmpc_ablation PUBLIC riskmpc::solvers
+                      PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_options(riskmpc_ablation PRIVATE ${RISKMPC_WARNINGS})
+add_executable(ablation ablation.cc)
+target_link_libraries(ablation PRIVATE riskmpc_ablation)
+target_compile_options(ablation PRIVATE ${RISKMPC_WARNINGS})

@@ -1,0 +1,519 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ablation_runner.h"
+
+namespace riskmpc {
+namespace {
+
+// Short closed loops of the path follower: the runner's behaviour does not
+// depend on the controller, and these take milliseconds.
+const std::vector<std::string> kShort = {"--methods=path-follower", "--seeds=4",
+                                         "--steps=30", "--quiet"};
+
+std::vector<std::string> With(std::vector<std::string> base,
+                              const std::vector<std::string>& extra) {
+  base.insert(base.end(), extra.begin(), extra.end());
+  return base;
+}
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+Result RunMain(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  Result r;
+  r.code = AblationMain(args, out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string TempPath(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "riskmpc_ablation_test";
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A record with given cost/collision and per-stage times.
+RunRecord MakeRecord(const std::string& method, uint64_t seed, double cost,
+                     bool collided, std::vector<double> times) {
+  RunRecord r;
+  r.method = method;
+  r.seed = seed;
+  r.ok = true;
+  r.metrics.seed = seed;
+  r.metrics.total_cost = cost;
+  r.metrics.collided = collided;
+  r.metrics.stage_time_ms = std::move(times);
+  r.metrics.max_safety_loss = -cost / 10.0;
+  r.metrics.min_distance = cost / 100.0;
+  r.metrics.fallback_stages = 1;
+  r.metrics.infeasible_stages = 2;
+  r.metrics.max_violation = cost * 1e-3;
+  return r;
+}
+
+TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
+  AblationOptions o;
+  std::string error;
+  ASSERT_TRUE(ParseAblationFlags({}, &o, &error)) << error;
+  EXPECT_EQ(o.scenario, "intersection_left_turn");
+  EXPECT_EQ(o.methods, (std::vector<std::string>{"vanilla-mpc", "mean-mpc",
+                                                 "cvar-mpc", "dr-ut-mpc"}));
+  EXPECT_EQ(o.seeds, 20);
+  EXPECT_EQ(o.first_seed, 0u);
+  EXPECT_EQ(o.jobs, 1);
+  EXPECT_EQ(o.steps, -1);
+  EXPECT_EQ(o.format, AblationFormat::kMarkdown);
+  EXPECT_TRUE(o.output.empty());
+  EXPECT_FALSE(o.sharded());
+  EXPECT_FALSE(o.merging());
+  EXPECT_TRUE(o.timing);
+}
+
+TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
+  AblationOptions o;
+  std::string error;
+  ASSERT_TRUE(ParseAblationFlags(
+      {"--scenario=highway_cut_in", "--methods=a, b/c/d ,e", "--seeds", "7",
+       "--first_seed=100", "--jobs=3", "--steps=50", "--format=csv",
+       "--output=x.csv", "--trajectories", "dir", "--shard=1/4", "--no_timing",
+       "--stop_on_collision", "--quiet"},
+      &o, &error))
+      << error;
+  EXPECT_EQ(o.scenario, "highway_cut_in");
+  EXPECT_EQ(o.methods, (std::vector<std::string>{"a", "b/c/d", "e"}));
+  EXPECT_EQ(o.seeds, 7);
+  EXPECT_EQ(o.first_seed, 100u);
+  EXPECT_EQ(o.jobs, 3);
+  EXPECT_EQ(o.steps, 50);
+  EXPECT_EQ(o.format, AblationFormat::kCsv);
+  EXPECT_EQ(o.output, "x.csv");
+  EXPECT_EQ(o.trajectories, "dir");
+  EXPECT_EQ(o.shard_index, 1);
+  EXPECT_EQ(o.shard_count, 4);
+  EXPECT_FALSE(o.timing);
+  EXPECT_TRUE(o.stop_on_collision);
+  EXPECT_TRUE(o.quiet);
+}
+
+TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
+  AblationOptions o;
+  std::string error;
+  // A flag ends the file list; later positional arguments are an error.
+  EXPECT_FALSE(ParseAblationFlags(
+      {"--merge", "a.json", "--format=json", "c.json"}, &o, &error));
+  ASSERT_TRUE(ParseAblationFlags(
+      {"--format=json", "--merge", "a.json", "b.json"}, &o, &error))
+      << error;
+  EXPECT_EQ(o.merge_files, (std::vector<std::string>{"a.json", "b.json"}));
+  EXPECT_TRUE(o.merging());
+}
+
+TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--seeds=0"}, "--seeds"},
+      {{"--seeds=-3"}, "--seeds"},
+      {{"--seeds=2x"}, "--seeds"},
+      {{"--jobs=x"}, "--jobs"},
+      {{"--jobs=0"}, "--jobs"},
+      {{"--steps=0"}, "--steps"},
+      {{"--first_seed=-1"}, "--first_seed"},
+      {{"--shard=3/2"}, "--shard"},
+      {{"--shard=1"}, "--shard"},
+      {{"--shard=a/b"}, "--shard"},
+      {{"--shard=0/0"}, "--shard"},
+      {{"--format=xml"}, "--format"},
+      {{"--methods=a,,b"}, "--methods"},
+      {{"--methods=a,a"}, "--methods"},
+      {{"--frobnicate=1"}, "--frobnicate"},
+      {{"--list=yes"}, "--list"},
+      {{"--seeds"}, "--seeds"},
+      {{"stray"}, "stray"},
+      {{"--merge"}, "--merge"},
+      {{"--shard=0/2", "--merge", "a.json"}, "--merge"},
+  };
+  for (const auto& [args, flag] : cases) {
+    AblationOptions o;
+    std::string error;
+    EXPECT_FALSE(ParseAblationFlags(args, &o, &error)) << args[0];
+    EXPECT_NE(error.find(flag), std::string::npos)
+        << "'" << error << "' does not name " << flag;
+  }
+}
+
+TEST(AblationMain, ExitsWithCodeTwoOnBadFlagsAndUnknownNames) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{
+           {"--seeds=0"},
+           {"--jobs=x"},
+           {"--shard=3/2"},
+           {"--format=xml"},
+           {"--bogus"},
+           {"--methods=no-such-method", "--steps=5", "--seeds=1"},
+           {"--methods=path-follower", "--scenario=no_such_scenario"},
+           {"--methods=path-follower", "--scenario=/nonexistent/file.yaml"},
+           {"--merge", "/nonexistent/shard.json"}}) {
+    const Result r = RunMain(args);
+    EXPECT_EQ(r.code, 2) << args[0];
+    EXPECT_TRUE(r.out.empty()) << args[0];
+    EXPECT_FALSE(r.err.empty()) << args[0];
+  }
+  const Result unknown = RunMain({"--methods=no-such-method", "--seeds=1"});
+  EXPECT_NE(unknown.err.find("no-such-method"), std::string::npos)
+      << unknown.err;
+  const Result scenario =
+      RunMain({"--methods=path-follower", "--scenario=no_such_scenario"});
+  EXPECT_NE(scenario.err.find("no_such_scenario"), std::string::npos)
+      << scenario.err;
+}
+
+TEST(AblationMain, PrintsUsageAndRegisteredNames) {
+  const Result help = RunMain({"--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("--shard=I/N"), std::string::npos);
+  const Result list = RunMain({"--list"});
+  EXPECT_EQ(list.code, 0);
+  for (const char* heading : {"propagators:", "risk measures:", "solvers:",
+                              "presets:", "scenarios:"}) {
+    EXPECT_NE(list.out.find(heading), std::string::npos) << heading;
+  }
+  EXPECT_NE(list.out.find("path-follower"), std::string::npos);
+  EXPECT_NE(list.out.find("intersection_left_turn"), std::string::npos);
+}
+
+TEST(MakeJobs, NumbersJobsMethodMajorAndShardsThemDisjointly) {
+  AblationOptions o;
+  o.methods = {"a", "b", "c"};
+  o.seeds = 5;
+  o.first_seed = 10;
+  const std::vector<AblationJob> jobs = MakeJobs(o);
+  ASSERT_EQ(jobs.size(), 15u);
+  EXPECT_EQ(jobs[7].method, "b");
+  EXPECT_EQ(jobs[7].seed, 12u);
+  EXPECT_EQ(jobs[7].index, 7);
+  std::vector<int> seen(jobs.size(), 0);
+  for (int i = 0; i < 4; ++i) {
+    for (const AblationJob& j : ShardJobs(jobs, i, 4)) {
+      EXPECT_EQ(j.index % 4, i);
+      ++seen[j.index];
+    }
+  }
+  for (int count : seen) EXPECT_EQ(count, 1);
+}
+
+TEST(ComputeSampleStats, MatchesHandComputedValues) {
+  // 1..10: mean 5.5, sample variance 55/6, median 5.5, p95 at position
+  // 0.95 * 9 = 8.55 -> 9 + 0.55 * (10 - 9) = 9.55.
+  std::vector<double> v = {7, 3, 10, 1, 5, 9, 2, 8, 4, 6};
+  const SampleStats s = ComputeSampleStats(v);
+  EXPECT_EQ(s.count, 10);
+  EXPECT_DOUBLE_EQ(s.mean, 5.5);
+  EXPECT_DOUBLE_EQ(s.std, std::sqrt(55.0 / 6.0));
+  EXPECT_DOUBLE_EQ(s.median, 5.5);
+  EXPECT_DOUBLE_EQ(s.p95, 9.55);
+  EXPECT_DOUBLE_EQ(s.min, 1.0);
+  EXPECT_DOUBLE_EQ(s.max, 10.0);
+
+  // {2, 4, 4, 4, 5, 5, 7, 9}: mean 5, squared deviations sum to 32, so the
+  // sample std is sqrt(32 / 7); median (4 + 5) / 2; p95 at 6.65 -> 7 + 0.65
+  // * 2.
+  const SampleStats t = ComputeSampleStats({9, 4, 2, 5, 4, 7, 4, 5});
+  EXPECT_DOUBLE_EQ(t.mean, 5.0);
+  EXPECT_DOUBLE_EQ(t.std, std::sqrt(32.0 / 7.0));
+  EXPECT_DOUBLE_EQ(t.median, 4.5);
+  EXPECT_NEAR(t.p95, 8.3, 1e-12);
+
+  const SampleStats one = ComputeSampleStats({3.25});
+  EXPECT_EQ(one.count, 1);
+  EXPECT_DOUBLE_EQ(one.mean, 3.25);
+  EXPECT_DOUBLE_EQ(one.std, 0.0);
+  EXPECT_DOUBLE_EQ(one.median, 3.25);
+  EXPECT_DOUBLE_EQ(one.p95, 3.25);
+
+  const SampleStats none = ComputeSampleStats({});
+  EXPECT_EQ(none.count, 0);
+  EXPECT_TRUE(std::isfinite(none.mean));
+}
+
+TEST(Summarize, CountsCollisionsAndPoolsStageTimesOverRuns) {
+  std::vector<RunRecord> records = {
+      MakeRecord("m", 0, 100.0, false, {1.0, 2.0}),
+      MakeRecord("m", 1, 300.0, true, {3.0}),
+      MakeRecord("m", 2, 200.0, false, {4.0, 5.0}),
+      MakeRecord("other", 0, 1.0, false, {100.0})};
+  RunRecord failed;
+  failed.method = "m";
+  failed.seed = 3;
+  failed.error = "bad configuration";
+  records.push_back(failed);
+
+  const std::vector<MethodSummary> s = Summarize({"m", "other"}, records);
+  ASSERT_EQ(s.size(), 2u);
+  const MethodSummary& m = s[0];
+  EXPECT_EQ(m.method, "m");
+  EXPECT_EQ(m.runs, 3);
+  EXPECT_EQ(m.failed_runs, 1);
+  ASSERT_EQ(m.errors.size(), 1u);
+  EXPECT_NE(m.errors[0].find("seed 3"), std::string::npos);
+  EXPECT_EQ(m.collisions, 1);
+  EXPECT_DOUBLE_EQ(m.total_cost.mean, 200.0);
+  EXPECT_DOUBLE_EQ(m.total_cost.std, 100.0);
+  EXPECT_EQ(m.total_cost_no_collision.count, 2);
+  EXPECT_DOUBLE_EQ(m.total_cost_no_collision.mean, 150.0);
+  // Stage times 1..5 from all runs: mean 3, median 3, max 5.
+  EXPECT_EQ(m.stage_time_ms.count, 5);
+  EXPECT_DOUBLE_EQ(m.stage_time_ms.mean, 3.0);
+  EXPECT_DOUBLE_EQ(m.stage_time_ms.median, 3.0);
+  EXPECT_DOUBLE_EQ(m.stage_time_ms.p95, 4.8);
+  EXPECT_DOUBLE_EQ(m.stage_time_ms.max, 5.0);
+  EXPECT_DOUBLE_EQ(m.max_safety_loss.mean, -20.0);
+  EXPECT_DOUBLE_EQ(m.min_distance.mean, 2.0);
+  EXPECT_EQ(m.fallback_stages, 3);
+  EXPECT_EQ(m.infeasible_stages, 6);
+  EXPECT_DOUBLE_EQ(m.max_violation, 0.3);
+  EXPECT_EQ(s[1].runs, 1);
+  EXPECT_DOUBLE_EQ(s[1].stage_time_ms.mean, 100.0);
+}
+
+AblationReport HandReport() {
+  AblationReport report;
+  report.scenario = "hand";
+  report.methods = {"safe", "risky"};
+  report.seeds = {0, 1};
+  report.steps = 10;
+  report.records = {MakeRecord("safe", 0, 100.0, false, {1.0}),
+                    MakeRecord("safe", 1, 120.0, false, {3.0}),
+                    MakeRecord("risky", 0, 50.0, true, {2.0}),
+                    MakeRecord("risky", 1, 70.0, false, {2.0})};
+  report.results = Summarize(report.methods, report.records);
+  return report;
+}
+
+TEST(ReportToMarkdown, MarksCollidedMethodsAsInfinite) {
+  const std::string md = ReportToMarkdown(HandReport(), true);
+  std::istringstream lines(md);
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("| ", 0) == 0) rows.push_back(line);
+  }
+  ASSERT_EQ(rows.size(), 3u) << md;  // header and one row per method
+  EXPECT_EQ(
+      rows[1].rfind(
+          "| safe | - | - | - | 2 | 0 | 110.0 ± 14.1 | 110.0 ± 14.1 |", 0),
+      0u)
+      << rows[1];
+  EXPECT_EQ(
+      rows[2].rfind(
+          "| risky | - | - | - | 2 | 1 | inf (1/2 collided) | 70.0 ± 0.0 |", 0),
+      0u)
+      << rows[2];
+  EXPECT_NE(rows[1].find("| 2.000 ± 1.414 | 2.000 | 2.900 | 3.000 |"),
+            std::string::npos)
+      << rows[1];
+}
+
+TEST(ReportToCsv, WritesAHeaderAndOneRowPerMethod) {
+  const std::string csv = ReportToCsv(HandReport(), true);
+  std::istringstream lines(csv);
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(lines, line);) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 3u) << csv;
+  EXPECT_EQ(rows[0].rfind("scenario,method,propagation,risk,solver,runs,", 0),
+            0u);
+  EXPECT_EQ(
+      rows[1].rfind("hand,safe,,,,2,0,0,110,14.14213562,110,14.14213562,2,", 0),
+      0u)
+      << rows[1];
+  EXPECT_EQ(
+      rows[2].rfind("hand,risky,,,,2,0,1,60,14.14213562,70,0,2,0,2,2,2,", 0),
+      0u)
+      << rows[2];
+  // Same number of fields in every row.
+  for (const std::string& row : rows) {
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','),
+              std::count(rows[0].begin(), rows[0].end(), ','));
+  }
+}
+
+TEST(ReportToJson, HasTheDocumentedSchema) {
+  const Result r = RunMain(With(kShort, {"--format=json"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("scenario"));
+  EXPECT_EQ(j["scenario"], "intersection_left_turn");
+  EXPECT_EQ(j["seeds"], (std::vector<int>{0, 1, 2, 3}));
+  ASSERT_EQ(j["results"].size(), 1u);
+  const nlohmann::json& m = j["results"][0];
+  for (const char* key :
+       {"method", "propagation", "risk", "solver", "runs", "collisions",
+        "total_cost", "stage_time_ms", "max_safety_loss", "min_distance",
+        "fallback_stages", "max_violation"}) {
+    EXPECT_TRUE(m.contains(key)) << key;
+  }
+  for (const char* key : {"mean", "std"}) {
+    EXPECT_TRUE(m["total_cost"][key].is_number()) << key;
+    EXPECT_TRUE(m["max_safety_loss"][key].is_number()) << key;
+    EXPECT_TRUE(m["min_distance"][key].is_number()) << key;
+  }
+  for (const char* key : {"mean", "std", "median", "p95", "max"}) {
+    EXPECT_TRUE(m["stage_time_ms"][key].is_number()) << key;
+  }
+  EXPECT_EQ(m["method"], "path-follower");
+  EXPECT_EQ(m["runs"], 4);
+  ASSERT_EQ(m["runs_detail"].size(), 4u);
+  EXPECT_EQ(m["runs_detail"][0]["steps"], 30);
+  // The table's mean is the mean of the per-run records.
+  double sum = 0.0;
+  for (const auto& run : m["runs_detail"])
+    sum += run["total_cost"].get<double>();
+  EXPECT_NEAR(m["total_cost"]["mean"].get<double>(), sum / 4.0, 1e-9 * sum);
+  EXPECT_GT(m["stage_time_ms"]["max"].get<double>(), 0.0);
+}
+
+TEST(AblationMain, GivesTheSameResultsForAnyNumberOfThreads) {
+  const std::vector<std::string> args =
+      With(kShort, {"--format=json", "--no_timing", "--seeds=6"});
+  const Result one = RunMain(With(args, {"--jobs=1"}));
+  const Result two = RunMain(With(args, {"--jobs=2"}));
+  const Result three = RunMain(With(args, {"--jobs=3"}));
+  ASSERT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(one.out, two.out);
+  EXPECT_EQ(one.out, three.out);
+  // Different seeds must actually change the runs, or the comparison
+  // above proves nothing.
+  const nlohmann::json j = nlohmann::json::parse(one.out);
+  const auto& runs = j["results"][0]["runs_detail"];
+  EXPECT_NE(runs[0]["max_safety_loss"], runs[1]["max_safety_loss"]);
+  EXPECT_EQ(j["results"][0]["stage_time_ms"]["max"], 0.0);
+}
+
+TEST(AblationMain, MergedShardsEqualOneUnshardedRun) {
+  const std::vector<std::string> args =
+      With(kShort, {"--seeds=5", "--no_timing"});
+  const std::string s0 = TempPath("shard0.json");
+  const std::string s1 = TempPath("shard1.json");
+  ASSERT_EQ(RunMain(With(args, {"--shard=0/2", "--output=" + s0})).code, 0);
+  ASSERT_EQ(RunMain(With(args, {"--shard=1/2", "--output=" + s1})).code, 0);
+  const nlohmann::json shard0 = nlohmann::json::parse(ReadFile(s0));
+  EXPECT_EQ(shard0["records"].size(), 3u);  // jobs 0, 2, 4
+
+  for (const char* format :
+       {"--format=json", "--format=markdown", "--format=csv"}) {
+    const Result whole = RunMain(With(args, {format}));
+    ASSERT_EQ(whole.code, 0) << whole.err;
+    const Result merged = RunMain({format, "--merge", s1, s0});
+    ASSERT_EQ(merged.code, 0) << merged.err;
+    EXPECT_EQ(whole.out, merged.out) << format;
+  }
+}
+
+TEST(AblationMain, MergeKeepsTheTimingsOfTheRecords) {
+  const std::vector<std::string> args = With(kShort, {"--seeds=3"});
+  const std::string s0 = TempPath("timed0.json");
+  const std::string s1 = TempPath("timed1.json");
+  ASSERT_EQ(RunMain(With(args, {"--shard=0/2", "--output=" + s0})).code, 0);
+  ASSERT_EQ(RunMain(With(args, {"--shard=1/2", "--output=" + s1})).code, 0);
+  // Timings come from the records, so any order of the files gives the
+  // same bytes, and they match the statistics of the pooled records.
+  const Result a = RunMain({"--format=json", "--merge", s0, s1});
+  const Result b = RunMain({"--format=json", "--merge", s1, s0});
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(a.out, b.out);
+  std::vector<double> times;
+  for (const std::string& path : {s0, s1}) {
+    const nlohmann::json shard = nlohmann::json::parse(ReadFile(path));
+    for (const auto& rec : shard["records"]) {
+      for (double t : rec["stage_time_ms"]) times.push_back(t);
+    }
+  }
+  EXPECT_EQ(times.size(), 90u);
+  const SampleStats expected = ComputeSampleStats(times);
+  const nlohmann::json j = nlohmann::json::parse(a.out);
+  EXPECT_DOUBLE_EQ(j["results"][0]["stage_time_ms"]["p95"].get<double>(),
+                   expected.p95);
+  EXPECT_DOUBLE_EQ(j["results"][0]["stage_time_ms"]["mean"].get<double>(),
+                   expected.mean);
+}
+
+TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
+  const std::vector<std::string> args =
+      With(kShort, {"--seeds=4", "--no_timing"});
+  const std::string s0 = TempPath("m0.json");
+  const std::string s1 = TempPath("m1.json");
+  const std::string other = TempPath("other.json");
+  ASSERT_EQ(RunMain(With(args, {"--shard=0/2", "--output=" + s0})).code, 0);
+  ASSERT_EQ(RunMain(With(args, {"--shard=1/2", "--output=" + s1})).code, 0);
+  ASSERT_EQ(
+      RunMain(With(args, {"--steps=20", "--shard=1/2", "--output=" + other}))
+          .code,
+      0);
+  AblationReport report;
+  std::string error;
+  EXPECT_FALSE(MergeShardFiles({s0}, &report, &error));
+  EXPECT_NE(error.find("missing"), std::string::npos) << error;
+  EXPECT_FALSE(MergeShardFiles({s0, s1, s1}, &report, &error));
+  EXPECT_NE(error.find("also in"), std::string::npos) << error;
+  EXPECT_FALSE(MergeShardFiles({s0, other}, &report, &error));
+  EXPECT_NE(error.find("steps"), std::string::npos) << error;
+  EXPECT_FALSE(
+      MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
+  EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
+  EXPECT_FALSE(MergeShardTexts({"not json"}, {"junk.json"}, &report, &error));
+  EXPECT_NE(error.find("junk.json"), std::string::npos) << error;
+  EXPECT_EQ(RunMain({"--merge", s0}).code, 2);
+  ASSERT_TRUE(MergeShardFiles({s1, s0}, &report, &error)) << error;
+  EXPECT_EQ(report.records.size(), 4u);
+  EXPECT_EQ(report.results[0].runs, 4);
+}
+
+TEST(AblationMain, WritesOneTrajectoryLogPerRun) {
+  const std::string dir = TempPath("trajectories");
+  std::filesystem::remove_all(dir);
+  const Result r = RunMain(With(kShort, {"--seeds=2", "--trajectories=" + dir,
+                                         "--output=" + TempPath("table.md")}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  for (int seed : {0, 1}) {
+    const std::string log =
+        ReadFile(dir + "/" + TrajectoryFileName("path-follower", seed));
+    EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 30) << seed;
+  }
+  EXPECT_EQ(TrajectoryFileName("ut/cvar_moment/ipopt", 7),
+            "ut+cvar_moment+ipopt_seed7.jsonl");
+  const std::string table = ReadFile(TempPath("table.md"));
+  EXPECT_NE(table.find("| path-follower |"), std::string::npos) << table;
+}
+
+TEST(AblationMain, ReportsProgressWithAnEta) {
+  const Result r =
+      RunMain({"--methods=path-follower", "--seeds=2", "--steps=10"});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_NE(r.err.find("[1/2] path-follower seed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("[2/2]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ETA"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace riskmpc
