@@ -491,7 +491,8 @@ prints per-method statistics in the style of the paper's Table I.
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
                              ('/' in method names becomes '+')
   --no_timing                write timing fields as 0 (byte-comparable output)
-  --quiet                    no progress lines on standard error
+  --quiet                    no progress lines on standard error (failed
+                             runs are still reported there)
   --shard=I/N                run the jobs with index % N == I and write their
                              raw per-run records (JSON) for --merge
   --merge FILE...            merge shard files into the table of one run
@@ -1100,7 +1101,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   size_t done = 0;
   auto progress = [&](const RunRecord& r) {
     ++done;
-    if (o.quiet) return;
+    if (o.quiet && r.ok) return;  // failures are always reported
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
             .count();

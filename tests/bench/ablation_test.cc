@@ -506,6 +506,33 @@ TEST(AblationMain, WritesOneTrajectoryLogPerRun) {
   EXPECT_NE(table.find("| path-follower |"), std::string::npos) << table;
 }
 
+TEST(AblationMain, ReportsAFailedRunAndStillWritesTheRest) {
+  // A directory where seed 1's trajectory log should go makes that run
+  // fail inside the closed loop; the other runs must still be reported.
+  const std::string dir = TempPath("failing_trajectories");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/" +
+                                      TrajectoryFileName("path-follower", 1));
+  const Result r = RunMain(
+      With(kShort, {"--seeds=3", "--format=json", "--trajectories=" + dir}));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("seed 1: FAILED"), std::string::npos) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const nlohmann::json& m = j["results"][0];
+  EXPECT_EQ(m["runs"], 2);
+  EXPECT_EQ(m["failed_runs"], 1);
+  ASSERT_EQ(m["errors"].size(), 1u);
+  EXPECT_NE(m["errors"][0].get<std::string>().find("seed 1"),
+            std::string::npos);
+  EXPECT_TRUE(m["total_cost"]["mean"].is_number());
+
+  const Result md =
+      RunMain(With(kShort, {"--seeds=3", "--trajectories=" + dir}));
+  EXPECT_EQ(md.code, 1);
+  EXPECT_NE(md.out.find("| 2 (+1 failed) |"), std::string::npos) << md.out;
+  EXPECT_NE(md.out.find("Failed runs:"), std::string::npos) << md.out;
+}
+
 TEST(AblationMain, ReportsProgressWithAnEta) {
   const Result r =
       RunMain({"--methods=path-follower", "--seeds=2", "--steps=10"});
