@@ -855,8 +855,12 @@ namespace {
 Json ConfigJson(const AblationReport& report) {
   Json c = Json::object();
   c["scenario"] = report.scenario;
-  c["scenario_flag"] = report.scenario_flag;
-  c["scenario_fingerprint"] = report.scenario_fingerprint;
+  // The hash of the scenario's content, not the flag: the same scenario may
+  // be named by a path on one machine and by its name on another.
+  char hex[32];
+  std::snprintf(hex, sizeof(hex), "%016llx",
+                static_cast<unsigned long long>(report.scenario_fingerprint));
+  c["scenario_fingerprint"] = hex;
   c["methods"] = report.methods;
   c["seeds"] = report.seeds;
   c["steps"] = report.steps;
@@ -873,6 +877,7 @@ std::string ShardToJson(const AblationReport& report, int shard_index,
   j["version"] = kShardVersion;
   j["config"] = ConfigJson(report);
   j["shard"] = {{"index", shard_index}, {"count", shard_count}};
+  j["scenario_flag"] = report.scenario_flag;
   j["timing"] = timing;
   Json records = Json::array();
   for (const RunRecord& r : report.records)
@@ -916,9 +921,10 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         config = c;
         config_from = name;
         merged.scenario = c.at("scenario").get<std::string>();
-        merged.scenario_flag = c.at("scenario_flag").get<std::string>();
-        merged.scenario_fingerprint =
-            c.at("scenario_fingerprint").get<uint64_t>();
+        merged.scenario_flag = j.at("scenario_flag").get<std::string>();
+        merged.scenario_fingerprint = std::strtoull(
+            c.at("scenario_fingerprint").get<std::string>().c_str(), nullptr,
+            16);
         merged.methods = c.at("methods").get<std::vector<std::string>>();
         merged.seeds = c.at("seeds").get<std::vector<uint64_t>>();
         merged.steps = c.at("steps").get<int>();

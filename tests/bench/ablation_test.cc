@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ablation_runner.h"
+#include "riskmpc/core/scenario.h"
 
 namespace riskmpc {
 namespace {
@@ -469,8 +470,24 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
       RunMain(With(args, {"--steps=20", "--shard=1/2", "--output=" + other}))
           .code,
       0);
+  // The same scenario named by its file on another machine merges; another
+  // scenario does not.
+  const std::string by_path = TempPath("by_path.json");
+  const std::string highway = TempPath("highway.json");
+  ASSERT_EQ(RunMain(With(args, {"--shard=1/2", "--output=" + by_path,
+                                "--scenario=" + ScenarioDirectory() +
+                                    "/intersection_left_turn.yaml"}))
+                .code,
+            0);
+  ASSERT_EQ(RunMain(With(args, {"--shard=1/2", "--output=" + highway,
+                                "--scenario=highway_cut_in"}))
+                .code,
+            0);
   AblationReport report;
   std::string error;
+  EXPECT_TRUE(MergeShardFiles({s0, by_path}, &report, &error)) << error;
+  EXPECT_FALSE(MergeShardFiles({s0, highway}, &report, &error));
+  EXPECT_NE(error.find("scenario"), std::string::npos) << error;
   EXPECT_FALSE(MergeShardFiles({s0}, &report, &error));
   EXPECT_NE(error.find("missing"), std::string::npos) << error;
   EXPECT_FALSE(MergeShardFiles({s0, s1, s1}, &report, &error));
