@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -548,6 +549,43 @@ TEST(AblationMain, ReportsAFailedRunAndStillWritesTheRest) {
   EXPECT_EQ(md.code, 1);
   EXPECT_NE(md.out.find("| 2 (+1 failed) |"), std::string::npos) << md.out;
   EXPECT_NE(md.out.find("Failed runs:"), std::string::npos) << md.out;
+}
+
+TEST(AblationMain, RunsTheScenarioLengthWhenStepsIsNotGiven) {
+  std::string error;
+  const std::optional<Scenario> scenario =
+      LoadScenario("static_obstacle", &error);
+  ASSERT_TRUE(scenario) << error;
+  const Result r =
+      RunMain({"--methods=path-follower", "--seeds=1", "--format=json",
+               "--quiet", "--scenario=static_obstacle"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario"], scenario->name);
+  EXPECT_EQ(j["steps"], scenario->steps);
+  const nlohmann::json& run = j["results"][0]["runs_detail"][0];
+  // A run stops early only when stop_on_collision is set.
+  EXPECT_EQ(run["steps"], scenario->steps);
+}
+
+TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {
+  // The path follower ignores the crossing car of intersection_left_turn.
+  const std::vector<std::string> args = {"--methods=path-follower", "--seeds=1",
+                                         "--format=json", "--quiet"};
+  const Result full = RunMain(args);
+  ASSERT_EQ(full.code, 0) << full.err;
+  const nlohmann::json a =
+      nlohmann::json::parse(full.out)["results"][0]["runs_detail"][0];
+  if (!a["collided"].get<bool>()) GTEST_SKIP() << "no collision to stop at";
+  const Result stopped = RunMain(With(args, {"--stop_on_collision"}));
+  ASSERT_EQ(stopped.code, 0) << stopped.err;
+  const nlohmann::json j = nlohmann::json::parse(stopped.out);
+  EXPECT_TRUE(j["stop_on_collision"].get<bool>());
+  const nlohmann::json& b = j["results"][0]["runs_detail"][0];
+  EXPECT_TRUE(b["collided"].get<bool>());
+  EXPECT_EQ(b["collision_time"], a["collision_time"]);
+  EXPECT_LT(b["steps"].get<int>(), a["steps"].get<int>());
+  EXPECT_EQ(j["results"][0]["collisions"], 1);
 }
 
 TEST(AblationMain, ReportsProgressWithAnEta) {
