@@ -663,7 +663,8 @@ std::vector<MethodSummary> Summarize(const std::vector<std::string>& methods,
   for (const std::string& method : methods) {
     MethodSummary s;
     s.method = method;
-    std::vector<double> cost, cost_ok, times, loss, distance, progress;
+    std::vector<double> cost, cost_ok, times, run_times, loss, distance,
+        progress;
     bool named = false;
     for (const RunRecord& r : records) {
       if (r.method != method) continue;
@@ -687,6 +688,8 @@ std::vector<MethodSummary> Summarize(const std::vector<std::string>& methods,
         cost_ok.push_back(m.total_cost);
       }
       times.insert(times.end(), m.stage_time_ms.begin(), m.stage_time_ms.end());
+      if (!m.stage_time_ms.empty())
+        run_times.push_back(MeanOf(m.stage_time_ms));
       loss.push_back(m.max_safety_loss);
       distance.push_back(m.min_distance);
       progress.push_back(m.progress);
@@ -699,6 +702,7 @@ std::vector<MethodSummary> Summarize(const std::vector<std::string>& methods,
     s.total_cost = ComputeSampleStats(std::move(cost));
     s.total_cost_no_collision = ComputeSampleStats(std::move(cost_ok));
     s.stage_time_ms = ComputeSampleStats(std::move(times));
+    s.run_stage_time_ms = ComputeSampleStats(std::move(run_times));
     s.max_safety_loss = ComputeSampleStats(std::move(loss));
     s.min_distance = ComputeSampleStats(std::move(distance));
     s.progress = ComputeSampleStats(std::move(progress));
@@ -738,6 +742,8 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
     r["replaced_controls"] = s.replaced_controls;
     r["lane_violation_steps"] = s.lane_violation_steps;
     r["progress"] = StatsJson(s.progress, false, false);
+    r["run_mean_stage_time_ms"] =
+        StatsJson(s.run_stage_time_ms, false, !timing);
     Json detail = Json::array();
     for (const RunRecord& rec : report.records) {
       if (rec.method == s.method)
@@ -762,41 +768,61 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   os << " (" << report.seeds.size() << " per method), " << report.steps
      << " steps"
      << (report.stop_on_collision ? ", runs end at a collision" : "")
-     << ". Total cost over all runs as mean ± std, \"inf (k/N collided)\" when "
-        "k of N runs collided; the next column averages the runs without "
-        "collision."
+     << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
+     << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
-  os << "| Method | Propagation | Risk | Solver | Runs | Collisions | Total "
-        "cost "
-        "| Cost w/o collision | Max safety loss [m^2] | Min distance [m] "
-        "| Stage time [ms] | Median [ms] | p95 [ms] | Max [ms] "
-        "| Fallback stages | Infeasible stages | Max violation |\n";
-  os << "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
-        ":"
-        "|---:|---:|\n";
-  for (const MethodSummary& s : report.results) {
-    std::string cost;
-    if (s.runs == 0) {
-      cost = "-";
-    } else if (s.collisions > 0) {
-      cost = "inf (" + std::to_string(s.collisions) + "/" +
+
+  auto total_cost = [](const MethodSummary& s, double scale, int precision) {
+    if (s.runs == 0) return std::string("-");
+    if (s.collisions > 0) {
+      return "inf (" + std::to_string(s.collisions) + "/" +
              std::to_string(s.runs) + " collided)";
-    } else {
-      cost = MeanStd(s.total_cost, 1);
     }
+    SampleStats scaled = s.total_cost;
+    scaled.mean *= scale;
+    scaled.std *= scale;
+    return MeanStd(scaled, precision);
+  };
+
+  // The paper's Table I: total cost in thousands, each run's mean time per
+  // stage in seconds, maximum safety loss.
+  os << "### Table I\n\n";
+  os << "| Method | Total cost (x10^3) | Comp. time per stage [s] "
+     << "| Safety loss [m^2] |\n";
+  os << "|---|---:|---:|---:|\n";
+  for (const MethodSummary& s : report.results) {
+    SampleStats seconds = s.run_stage_time_ms;
+    seconds.mean = timing ? seconds.mean / 1000.0 : 0.0;
+    seconds.std = timing ? seconds.std / 1000.0 : 0.0;
+    os << "| " << s.method << " | " << total_cost(s, 1e-3, 3) << " | "
+       << MeanStd(seconds, 3) << " | " << MeanStd(s.max_safety_loss, 3)
+       << " |\n";
+  }
+
+  os << "\n### All statistics\n\n";
+  os << "Cost w/o collision averages the runs without collision; stage times "
+     << "are over every stage of every run.\n\n";
+  os << "| Method | Propagation | Risk | Solver | Runs | Collisions "
+     << "| Total cost | Cost w/o collision | Max safety loss [m^2] "
+     << "| Min distance [m] | Stage time [ms] | Median [ms] | p95 [ms] "
+     << "| Max [ms] | Fallback stages | Infeasible stages | Max violation |\n";
+  os << "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:"
+     << "|---:|---:|---:|\n";
+  for (const MethodSummary& s : report.results) {
     const SampleStats& t = s.stage_time_ms;
     const bool have_t = t.count > 0;
     auto ms = [&](double v) {
       return have_t ? Fixed(timing ? v : 0.0, 3) : std::string("-");
     };
-    std::string time_cell = "-";
-    if (have_t) time_cell = ms(t.mean) + " ± " + ms(t.std);
+    const std::string time_cell =
+        have_t ? ms(t.mean) + " ± " + ms(t.std) : std::string("-");
     std::string runs = std::to_string(s.runs);
-    if (s.failed_runs > 0)
+    if (s.failed_runs > 0) {
       runs += " (+" + std::to_string(s.failed_runs) + " failed)";
+    }
     os << "| " << s.method << " | " << Dash(s.propagation) << " | "
        << Dash(s.risk) << " | " << Dash(s.solver) << " | " << runs << " | "
-       << s.collisions << " | " << cost << " | "
+       << s.collisions << " | " << total_cost(s, 1.0, 1) << " | "
        << MeanStd(s.total_cost_no_collision, 1) << " | "
        << MeanStd(s.max_safety_loss, 3) << " | " << MeanStd(s.min_distance, 2)
        << " | " << time_cell << " | " << ms(t.median) << " | " << ms(t.p95)
@@ -822,7 +848,8 @@ std::string ReportToCsv(const AblationReport& report, bool timing) {
         "stage_time_ms_median,stage_time_ms_p95,stage_time_ms_max,"
         "max_safety_loss_mean,max_safety_loss_std,min_distance_mean,"
         "min_distance_std,fallback_stages,infeasible_stages,"
-        "lane_violation_steps,max_violation\n";
+        "lane_violation_steps,max_violation,run_mean_stage_time_ms_mean,"
+        "run_mean_stage_time_ms_std\n";
   for (const MethodSummary& s : report.results) {
     auto stat = [](const SampleStats& st, double v) {
       return CsvNumber(v, st.count > 0);
@@ -845,7 +872,13 @@ std::string ReportToCsv(const AblationReport& report, bool timing) {
        << stat(s.min_distance, s.min_distance.mean) << ","
        << stat(s.min_distance, s.min_distance.std) << "," << s.fallback_stages
        << "," << s.infeasible_stages << "," << s.lane_violation_steps << ","
-       << CsvNumber(s.max_violation) << "\n";
+       << CsvNumber(s.max_violation) << ","
+       << CsvNumber(timing ? s.run_stage_time_ms.mean : 0.0,
+                    s.run_stage_time_ms.count > 0)
+       << ","
+       << CsvNumber(timing ? s.run_stage_time_ms.std : 0.0,
+                    s.run_stage_time_ms.count > 0)
+       << "\n";
   }
   return os.str();
 }

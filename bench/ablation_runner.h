@@ -142,6 +142,9 @@ struct MethodSummary {
   SampleStats total_cost;               // over all successful runs
   SampleStats total_cost_no_collision;  // over the runs without collision
   SampleStats stage_time_ms;            // over every stage of every run
+  // Each run's mean stage time, over runs: the paper's "average computation
+  // time per stage (mean ± std)" of Table I.
+  SampleStats run_stage_time_ms;
   SampleStats max_safety_loss;
   SampleStats min_distance;
   SampleStats progress;

@@ -320,7 +320,14 @@ TEST(ReportToMarkdown, MarksCollidedMethodsAsInfinite) {
   for (std::string line; std::getline(lines, line);) {
     if (line.rfind("| ", 0) == 0) rows.push_back(line);
   }
-  ASSERT_EQ(rows.size(), 3u) << md;  // header and one row per method
+  // Table I and the full table: a header and one row per method each.
+  ASSERT_EQ(rows.size(), 6u) << md;
+  // Costs in thousands, each run's mean stage time (1 and 3 ms) in seconds.
+  EXPECT_EQ(rows[1],
+            "| safe | 0.110 ± 0.014 | 0.002 ± 0.001 | -11.000 ± 1.414 |");
+  EXPECT_EQ(rows[2],
+            "| risky | inf (1/2 collided) | 0.002 ± 0.000 | -6.000 ± 1.414 |");
+  rows.erase(rows.begin(), rows.begin() + 3);
   EXPECT_EQ(
       rows[1].rfind(
           "| safe | - | - | - | 2 | 0 | 110.0 ± 14.1 | 110.0 ± 14.1 |", 0),
