@@ -17,6 +17,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include "riskmpc/core/scenario.h"
@@ -552,25 +553,31 @@ std::string TrajectoryFileName(const std::string& method, uint64_t seed) {
 
 namespace {
 
-RunRecord RunOneJob(const Scenario& scenario, const AblationJob& job,
-                    const RunSettings& settings) {
+std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
+                                                   RunRecord* record,
+                                                   std::string* error) {
+  MethodSpec spec;
+  if (!ParseMethod(job.method, &spec, error)) return nullptr;
+  record->propagation = spec.propagation;
+  record->risk = spec.risk;
+  record->solver = spec.solver;
+  return CreateController(spec, error);
+}
+
+RunRecord RunOneJobOrThrow(const Scenario& scenario, const AblationJob& job,
+                           const RunSettings& settings) {
   RunRecord record;
   record.job = job.index;
   record.method = job.method;
   record.seed = job.seed;
   record.metrics.seed = job.seed;
-  MethodSpec spec;
   std::string error;
-  if (!ParseMethod(job.method, &spec, &error)) {
-    record.error = error;
-    return record;
-  }
-  record.propagation = spec.propagation;
-  record.risk = spec.risk;
-  record.solver = spec.solver;
   // Each job gets its own controller: controllers keep state across stages
   // (warm starts, learned models) and are not shared between threads.
-  std::unique_ptr<Controller> controller = CreateController(spec, &error);
+  std::unique_ptr<Controller> controller =
+      settings.controller_factory
+          ? settings.controller_factory(job, &record, &error)
+          : CreateMethodController(job, &record, &error);
   if (!controller) {
     record.error = error.empty() ? "no controller created" : error;
     return record;
@@ -592,6 +599,26 @@ RunRecord RunOneJob(const Scenario& scenario, const AblationJob& job,
     return record;
   }
   record.ok = true;
+  return record;
+}
+
+RunRecord RunOneJob(const Scenario& scenario, const AblationJob& job,
+                    const RunSettings& settings) {
+  // A controller that throws fails its own run, not the whole ablation.
+  std::string what;
+  try {
+    return RunOneJobOrThrow(scenario, job, settings);
+  } catch (const std::exception& e) {
+    what = std::string("exception: ") + e.what();
+  } catch (...) {
+    what = "unknown exception";
+  }
+  RunRecord record;
+  record.job = job.index;
+  record.method = job.method;
+  record.seed = job.seed;
+  record.metrics.seed = job.seed;
+  record.error = what;
   return record;
 }
 

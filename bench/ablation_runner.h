@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -98,16 +99,25 @@ struct RunRecord {
   RunMetrics metrics;
 };
 
+// Builds the controller of one job and names its parts in the record
+// (propagation, risk, solver); nullptr with *error on failure.
+using JobControllerFactory = std::function<std::unique_ptr<Controller>(
+    const AblationJob& job, RunRecord* record, std::string* error)>;
+
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
   std::string trajectories;  // directory, or empty
+  // Empty: ParseMethod and CreateController of solvers/methods.h.
+  JobControllerFactory controller_factory;
 };
 
 // Runs the jobs on `threads` threads, each job with its own controller.
 // Results are stored by position in `jobs`, so they do not depend on the
-// number of threads. `on_done` (may be empty) is called after each job, from
-// the worker thread, serialized by the runner.
+// number of threads. A run that fails (no controller, Reset or the closed
+// loop returning an error, an exception) becomes a record with ok == false;
+// the other runs go on. `on_done` (may be empty) is called after each job,
+// from the worker thread, serialized by the runner.
 std::vector<RunRecord> RunJobs(
     const Scenario& scenario, const std::vector<AblationJob>& jobs,
     const RunSettings& settings, int threads,

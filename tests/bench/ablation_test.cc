@@ -8,10 +8,12 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "ablation_runner.h"
+#include "riskmpc/core/path_follower.h"
 #include "riskmpc/core/scenario.h"
 
 namespace riskmpc {
@@ -593,6 +595,75 @@ TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {
   EXPECT_EQ(b["collision_time"], a["collision_time"]);
   EXPECT_LT(b["steps"].get<int>(), a["steps"].get<int>());
   EXPECT_EQ(j["results"][0]["collisions"], 1);
+}
+
+// Fails in Reset, as a controller with a bad configuration does.
+class RejectingController final : public Controller {
+ public:
+  std::string name() const override { return "rejecting"; }
+  bool Reset(const Scenario&, std::string* error) override {
+    *error = "RejectingController: horizon must be >= 1, got 0";
+    return false;
+  }
+  Input Compute(const std::vector<Observation>&, StageReport*) override {
+    return Input::Zero();
+  }
+};
+
+// Throws in the middle of a run.
+class ThrowingController final : public Controller {
+ public:
+  std::string name() const override { return "throwing"; }
+  bool Reset(const Scenario&, std::string*) override { return true; }
+  Input Compute(const std::vector<Observation>& history,
+                StageReport*) override {
+    if (history.size() > 5) throw std::runtime_error("solver blew up");
+    return Input::Zero();
+  }
+};
+
+TEST(RunJobs, TurnsResetErrorsAndExceptionsIntoFailedRunsOnly) {
+  std::string error;
+  const std::optional<Scenario> scenario =
+      LoadScenario("intersection_left_turn", &error);
+  ASSERT_TRUE(scenario) << error;
+  AblationOptions o;
+  o.methods = {"path-follower"};
+  o.seeds = 4;
+  const std::vector<AblationJob> jobs = MakeJobs(o);
+  RunSettings settings;
+  settings.steps = 30;
+  settings.controller_factory =
+      [](const AblationJob& job, RunRecord* record,
+         std::string* error) -> std::unique_ptr<Controller> {
+    record->solver = "test";
+    if (job.seed == 1) return std::make_unique<RejectingController>();
+    if (job.seed == 2) return std::make_unique<ThrowingController>();
+    if (job.seed == 3) {
+      *error = "cannot build seed 3";
+      return nullptr;
+    }
+    return std::make_unique<PathFollower>();
+  };
+  for (int threads : {1, 2}) {
+    const std::vector<RunRecord> r =
+        RunJobs(*scenario, jobs, settings, threads, {});
+    ASSERT_EQ(r.size(), 4u);
+    EXPECT_TRUE(r[0].ok) << r[0].error;
+    EXPECT_EQ(r[0].metrics.steps, 30);
+    EXPECT_EQ(r[0].solver, "test");
+    EXPECT_FALSE(r[1].ok);
+    EXPECT_NE(r[1].error.find("horizon must be >= 1"), std::string::npos)
+        << r[1].error;
+    EXPECT_FALSE(r[2].ok);
+    EXPECT_NE(r[2].error.find("solver blew up"), std::string::npos)
+        << r[2].error;
+    EXPECT_FALSE(r[3].ok);
+    EXPECT_EQ(r[3].error, "cannot build seed 3");
+    const std::vector<MethodSummary> s = Summarize(o.methods, r);
+    EXPECT_EQ(s[0].runs, 1);
+    EXPECT_EQ(s[0].failed_runs, 3);
+  }
 }
 
 TEST(AblationMain, ReportsProgressWithAnEta) {
