@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -45,12 +46,27 @@ Result RunMain(const std::vector<std::string>& args) {
   return r;
 }
 
-std::string TempPath(const std::string& name) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / "riskmpc_ablation_test";
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
+std::filesystem::path TempDir() {
+  // One directory per process: ctest -j and other checkouts run this binary
+  // at the same time.
+  return std::filesystem::temp_directory_path() /
+         ("riskmpc_ablation_test_" + std::to_string(getpid()));
 }
+
+std::string TempPath(const std::string& name) {
+  std::filesystem::create_directories(TempDir());
+  return (TempDir() / name).string();
+}
+
+class RemoveTempDir final : public testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(TempDir(), ec);
+  }
+};
+testing::Environment* const kRemoveTempDir =
+    testing::AddGlobalTestEnvironment(new RemoveTempDir);
 
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
