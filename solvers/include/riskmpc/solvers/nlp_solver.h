@@ -1,12 +1,15 @@
 // The solver plugin family: each solves an NlpProblem from a warm start and
-// returns a Summary, the way ceres::Solve does.
+// returns a Summary, the way ceres::Solve does. Built-ins: "ceres_penalty"
+// (quadratic penalty in one Ceres solve), "ceres_al" (augmented Lagrangian
+// around Ceres) and "ipopt" (interior point, when built with IPOPT); see
+// docs/solvers.md.
 //
 //   riskmpc::NlpSolverOptions options;        // documented defaults
 //   std::string error;
 //   auto solver = riskmpc::CreateNlpSolver("ceres_al", options, &error);
 //   riskmpc::SolverWarmStart warm;            // multipliers kept across solves
 //   riskmpc::SolverSummary s = solver->Solve(problem, z.data(), &warm);
-//   if (!s.IsUsable()) { /* apply the fallback */ }
+//   if (!s.IsUsable(options.constraint_tolerance)) { /* the fallback */ }
 #ifndef RISKMPC_SOLVERS_NLP_SOLVER_H_
 #define RISKMPC_SOLVERS_NLP_SOLVER_H_
 
