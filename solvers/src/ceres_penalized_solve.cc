@@ -227,6 +227,9 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
       result.outcome = iterations_left <= 0
                            ? PenalizedSolveResult::Outcome::kMaxIterations
                            : PenalizedSolveResult::Outcome::kMaxTime;
+      result.message = iterations_left <= 0
+                           ? "iteration cap reached between active-set passes"
+                           : "time cap reached between active-set passes";
       return result;
     }
 

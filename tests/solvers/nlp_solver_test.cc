@@ -260,8 +260,16 @@ double Violation(const NlpProblem& problem, const Eigen::VectorXd& z) {
   return ::testing::AssertionSuccess();
 }
 
-std::unique_ptr<NlpSolver> MakeSolver(const std::string& name,
-                                      const NlpSolverOptions& options = {}) {
+// Default options with a wall-time cap far above any solve here, so that
+// convergence tests do not depend on the machine's load.
+NlpSolverOptions TestOptions() {
+  NlpSolverOptions options;
+  options.max_time_seconds = 30.0;
+  return options;
+}
+
+std::unique_ptr<NlpSolver> MakeSolver(
+    const std::string& name, const NlpSolverOptions& options = TestOptions()) {
   std::string error;
   std::unique_ptr<NlpSolver> solver = CreateNlpSolver(name, options, &error);
   EXPECT_NE(solver, nullptr) << error;
@@ -364,7 +372,7 @@ TEST_P(NlpSolverTest, RecoversFromEvaluationFailuresAwayFromTheSolution) {
 }
 
 TEST_P(NlpSolverTest, StopsAtTheIterationCap) {
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_iterations = 2;
   auto solver = MakeSolver(GetParam(), options);
   ASSERT_NE(solver, nullptr);
@@ -378,7 +386,7 @@ TEST_P(NlpSolverTest, StopsAtTheIterationCap) {
 }
 
 TEST_P(NlpSolverTest, StopsAtTheWallTimeCap) {
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_time_seconds = 0.02;
   auto solver = MakeSolver(GetParam(), options);
   ASSERT_NE(solver, nullptr);
@@ -469,7 +477,7 @@ TEST_P(ExactNlpSolverTest, WarmStartFromTheSolutionNeedsFewerIterations) {
 }
 
 TEST_P(ExactNlpSolverTest, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_iterations = 500;
   auto solver = MakeSolver(GetParam(), options);
   ASSERT_NE(solver, nullptr);
@@ -488,7 +496,7 @@ TEST_P(ExactNlpSolverTest, WarmStartOnTheObstacleMpcNeedsFewerIterations) {
 
 // The closed-loop case: the next problem differs a little from the last one.
 TEST_P(ExactNlpSolverTest, WarmStartOnAPerturbedMpcNeedsFewerIterations) {
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_iterations = 500;
   auto solver = MakeSolver(GetParam(), options);
   ASSERT_NE(solver, nullptr);
@@ -535,7 +543,7 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheDiskRosenbrock) {
 
 TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_iterations = 500;
   double costs[2];
   int k = 0;
@@ -557,7 +565,7 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
 TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
   std::vector<std::pair<std::string, NlpSolverOptions>> configurations;
-  NlpSolverOptions options;
+  NlpSolverOptions options = TestOptions();
   options.max_iterations = 500;
   configurations.emplace_back("ipopt", options);
   NlpSolverOptions dogleg = options;
@@ -588,7 +596,7 @@ TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
   double violation[2];
   int k = 0;
   for (double rho : {1e2, 1e5}) {
-    NlpSolverOptions options;
+    NlpSolverOptions options = TestOptions();
     options.penalty_weight = rho;
     auto solver = MakeSolver("ceres_penalty", options);
     ASSERT_NE(solver, nullptr);
