@@ -591,6 +591,8 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   }
 }
 
+#endif
+
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
   DoubleIntegratorMpc problem;
   double violation[2];
@@ -607,8 +609,6 @@ TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
   EXPECT_GT(violation[0], 0.0);  // rho = 100 cannot hold an active obstacle.
   EXPECT_LT(violation[1], violation[0]);
 }
-#endif
-
 TEST(NlpSolverRegistry, ListsTheBuiltinsAndRejectsUnknownNames) {
   const std::vector<std::string> names = NlpSolverNames();
   for (const std::string& name : ExactSolverNames()) {
