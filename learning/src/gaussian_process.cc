@@ -212,7 +212,11 @@ bool GaussianProcess::Fit(const Matrix& X, const Matrix& Y,
       report->warnings.push_back("target column " + std::to_string(o) +
                                  " is constant (" + Num(m) +
                                  "): the GP predicts that constant");
-      s = 1.0;
+      // A unit scale would give the constant a prior variance of sf2 in raw
+      // units (1 m^2 per step for an obstacle that never moves sideways);
+      // the data say the spread is below resolution, so the scale is set
+      // at a thousandth of the value's magnitude.
+      s = 1e-3 * std::max(1.0, std::abs(m));
     }
     if (options_.standardize_outputs) {
       ym(o) = m;

@@ -45,7 +45,9 @@ inline void RbfVector(const double* q, const Matrix& points, int n,
       const double t = q[j] - p[j];
       r2 += t * t;
     }
-    k[i] = sf2 * std::exp(-0.5 * r2);
+    // exp underflows below -708; libm's slow path for that costs more than
+    // the whole kernel sum, and the value is zero to double precision.
+    k[i] = r2 > 1400.0 ? 0.0 : sf2 * std::exp(-0.5 * r2);
   }
 }
 

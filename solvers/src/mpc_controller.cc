@@ -26,8 +26,12 @@ bool AllFinite(const Observation& obs) {
 
 NlpSolverOptions MpcController::Options::DefaultSolverOptions() {
   NlpSolverOptions o;
-  o.max_iterations = 50;
-  o.max_time_seconds = 0.5;
+  // Real-time iteration budget: warm-started from the shifted plan, a few
+  // Gauss-Newton iterations per stage get within a fraction of a percent of
+  // the optimum, and the next stage continues from there; a feasible plan
+  // at the cap is applied.
+  o.max_iterations = 20;
+  o.max_time_seconds = 2.0;  // a safety net: the iteration cap binds
   return o;
 }
 
@@ -39,6 +43,7 @@ bool MpcController::Options::IsValid(std::string* error) const {
   if (window < 2) return fail("window (M) must be >= 2, got " + std::to_string(window));
   if (refit_every < 0) return fail("refit_every must be >= 0");
   if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
+  if (fallback_plan_stages < 0) return fail("fallback_plan_stages must be >= 0");
   if (!propagator.IsValid(error) || !risk_options.IsValid(error) ||
       !solver_options.IsValid(error) || !problem.IsValid(error) ||
       !nominal.IsValid(error) || !ego_gp.IsValid(error) ||
@@ -256,7 +261,7 @@ Input MpcController::Fallback(const Observation& obs, StageReport* report) {
   report->fallback = true;
   const int K = options_.problem.horizon;
   const Input prev = obs.last_input.allFinite() ? obs.last_input : Input::Zero();
-  if (have_plan_ && plan_age_ + 1 < K) {
+  if (have_plan_ && plan_age_ + 1 < std::min(K, options_.fallback_plan_stages + 1)) {
     ++plan_age_;
     const Input u(plan_controls_(plan_age_, 0), plan_controls_(plan_age_, 1));
     report->message += "fallback: previous plan, stage " + std::to_string(plan_age_);
@@ -358,6 +363,9 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     }
   } else {
     if (z.allFinite()) z_ = z;  // still the best warm start there is
+    // The multipliers and penalty of a failed or infeasible solve would
+    // start the next one ill-conditioned.
+    warm_ = SolverWarmStart();
     report->message += "solve not usable (" + summary.BriefReport() + "); ";
     u = Fallback(obs, report);
   }

@@ -574,9 +574,9 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   NlpSolverOptions cholesky = options;
   cholesky.linear_solver = "dense_normal_cholesky";
   configurations.emplace_back("ceres_al", cholesky);
-  NlpSolverOptions gauss_newton = options;
-  gauss_newton.ipopt_hessian = "gauss-newton";
-  configurations.emplace_back("ipopt", gauss_newton);
+  NlpSolverOptions limited_memory = options;
+  limited_memory.ipopt_hessian = "limited-memory";
+  configurations.emplace_back("ipopt", limited_memory);
   double reference = 0.0;
   for (size_t i = 0; i < configurations.size(); ++i) {
     auto solver = MakeSolver(configurations[i].first, configurations[i].second);

@@ -50,6 +50,10 @@ class MpcController final : public Controller {
     // A plan whose constraint violation is at most this is applied [m^2 of
     // safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m.
     double accept_violation = 0.05;
+    // After a failed solve the last accepted plan is followed for at most
+    // this many stages; then the controller brakes. An old open-loop plan
+    // ignores what the obstacle did since.
+    int fallback_plan_stages = 3;
     PropagatorOptions propagator;
     RiskOptions risk_options;
     NlpSolverOptions solver_options = DefaultSolverOptions();

@@ -50,9 +50,12 @@ struct NlpSolverOptions {
   double al_stationarity_tolerance = 1e-3;
   // ipopt: the "tol" option (scaled NLP error at convergence).
   double ipopt_tolerance = 1e-8;
-  // ipopt: "limited-memory" (L-BFGS of the Lagrangian Hessian) or
-  // "gauss-newton" (J^T J of the objective, no constraint curvature).
-  std::string ipopt_hessian = "limited-memory";
+  // ipopt: "gauss-newton" (J^T J of the objective, no constraint
+  // curvature) or "limited-memory" (L-BFGS of the Lagrangian Hessian).
+  // Gauss-Newton is the default: on the 30-stage MPC, warm-started, it took
+  // 10 ms per solve against 238 ms for L-BFGS, whose memory starts empty at
+  // every solve (docs/solvers.md).
+  std::string ipopt_hessian = "gauss-newton";
   // ipopt: L-BFGS pairs kept (IPOPT's own default is 6; 20 took 7x fewer
   // iterations on the 30-stage obstacle MPC).
   int ipopt_limited_memory_history = 20;
