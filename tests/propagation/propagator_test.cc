@@ -488,3 +488,98 @@ TEST(UnscentedPropagator, LossSamplesCarryTheJointStateWeights) {
 
 }  // namespace
 }  // namespace riskmpc
+
+namespace riskmpc {
+namespace {
+
+// The polar-to-Cartesian case through the propagators themselves: stage 0
+// (u = [0, 0]) holds the state and adds the noise r ~ N(1, 0.02^2),
+// theta ~ N(pi/2, (15 deg)^2); stage 1 (u = [1, 0]) maps [r, theta] to
+// [r cos theta, r sin theta] without noise.
+class PolarSwitch final : public DifferentiableModel {
+ public:
+  int NumInputs() const override { return 6; }
+  int NumOutputs() const override { return 4; }
+  bool Evaluate(const double* xu, double* y, double* jac) const override {
+    const double s = xu[4], r = xu[0], t = xu[1];
+    const double px = r * std::cos(t), py = r * std::sin(t);
+    y[0] = (1 - s) * r + s * px;
+    y[1] = (1 - s) * t + s * py;
+    y[2] = (1 - s) * xu[2];
+    y[3] = (1 - s) * xu[3];
+    if (jac) {
+      Eigen::Map<Mat46> J(jac);
+      J.setZero();
+      J(0, 0) = (1 - s) + s * std::cos(t);
+      J(0, 1) = -s * py;
+      J(1, 0) = s * std::sin(t);
+      J(1, 1) = (1 - s) + s * px;
+      J(2, 2) = J(3, 3) = 1 - s;
+      J(0, 4) = px - r;
+      J(1, 4) = py - t;
+      J(2, 4) = -xu[2];
+      J(3, 4) = -xu[3];
+    }
+    return true;
+  }
+};
+
+class PolarNoise final : public StochasticModel {
+ public:
+  explicit PolarNoise(const Eigen::Vector2d& var) : var_(var) {}
+  int NumInputs() const override { return 6; }
+  int NumOutputs() const override { return 4; }
+  bool Predict(const double* xu, double* mean, double* var, double* mj,
+               double* vj) const override {
+    const double on = 1.0 - xu[4];
+    for (int i = 0; i < 4; ++i) {
+      if (mean) mean[i] = 0.0;
+      if (var) var[i] = i < 2 ? on * var_[i] : 0.0;
+    }
+    if (mj) Eigen::Map<Mat46>{mj}.setZero();
+    if (vj) {
+      Eigen::Map<Mat46> V(vj);
+      V.setZero();
+      V(0, 4) = -var_[0];
+      V(1, 4) = -var_[1];
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Vector2d var_;
+};
+
+TEST(MomentPropagators, UnscentedBeatsLinearizationOnPolarToCartesian) {
+  const Eigen::Vector2d var(0.02 * 0.02, std::pow(15.0 * M_PI / 180.0, 2));
+  const testing_models::PolarMoments truth = testing_models::PolarMonteCarlo(
+      Eigen::Vector2d(1.0, M_PI / 2), var.asDiagonal(), 1000000);
+  PolarSwitch f;
+  PolarNoise g(var);
+  PropagationProblem problem;
+  problem.nominal = &f;
+  problem.residual = &g;
+  problem.x0 << 1.0, M_PI / 2, 0.0, 0.0;
+  problem.horizon = 2;
+  Eigen::MatrixX2d controls(2, 2);
+  controls << 0.0, 0.0, 1.0, 0.0;
+  double mean_err[2], cov_err[2];
+  const char* names[] = {"ut", "linearization"};
+  for (int i = 0; i < 2; ++i) {
+    auto prop = Create(names[i]);
+    Propagation out;
+    std::string error;
+    ASSERT_TRUE(prop->Propagate(problem, controls, true, &out, &error))
+        << error;
+    const StagePrediction& st = out.stages[2];
+    mean_err[i] = (st.mean.head<2>() - truth.mean).norm();
+    cov_err[i] = (st.covariance.topLeftCorner<2, 2>() - truth.cov).norm();
+    EXPECT_TRUE(st.mean_jacobian.allFinite());
+    EXPECT_TRUE(st.covariance_jacobian.allFinite());
+  }
+  EXPECT_LT(mean_err[0], 0.1 * mean_err[1]);
+  EXPECT_LT(cov_err[0], cov_err[1]);
+}
+
+}  // namespace
+}  // namespace riskmpc

@@ -275,6 +275,33 @@ class LinearLoss final : public DifferentiableModel {
   double b_;
 };
 
+// Polar to Cartesian (Julier and Uhlmann): moments of (r cos t, r sin t)
+// for independent Gaussian r and t, by n-sample Monte Carlo.
+struct PolarMoments {
+  Eigen::Vector2d mean;
+  Eigen::Matrix2d cov;
+};
+
+inline PolarMoments PolarMonteCarlo(const Eigen::Vector2d& mu,
+                                    const Eigen::Matrix2d& cov, int n) {
+  std::mt19937_64 rng(12345);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double sr = std::sqrt(cov(0, 0)), st = std::sqrt(cov(1, 1));
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d sq = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const double r = mu[0] + sr * normal(rng);
+    const double t = mu[1] + st * normal(rng);
+    const Eigen::Vector2d y(r * std::cos(t), r * std::sin(t));
+    sum += y;
+    sq += y * y.transpose();
+  }
+  PolarMoments m;
+  m.mean = sum / n;
+  m.cov = (sq - n * m.mean * m.mean.transpose()) / (n - 1);
+  return m;
+}
+
 }  // namespace testing_models
 }  // namespace riskmpc
 
