@@ -102,11 +102,13 @@ bool ValidateProblem(const PropagationProblem& problem,
   }
   for (size_t j = 0; j < problem.obstacles.size(); ++j) {
     const ObstacleForecast& f = problem.obstacles[j];
-    const std::string name =
-        "PropagationProblem.obstacles[" + std::to_string(j) + "]";
+    // Built only on failure: validation runs on every call.
+    auto name = [j] {
+      return "PropagationProblem.obstacles[" + std::to_string(j) + "]";
+    };
     if (f.horizon() < problem.horizon ||
         f.covariances.size() != f.means.size()) {
-      return Fail(error, name + " has " + std::to_string(f.means.size()) +
+      return Fail(error, name() + " has " + std::to_string(f.means.size()) +
                              " means and " +
                              std::to_string(f.covariances.size()) +
                              " covariances, needs " +
@@ -115,11 +117,11 @@ bool ValidateProblem(const PropagationProblem& problem,
     for (int k = 0; k <= problem.horizon; ++k) {
       if (!f.means[k].allFinite() || !f.covariances[k].allFinite()) {
         return Fail(error,
-                    name + " is not finite at stage " + std::to_string(k));
+                    name() + " is not finite at stage " + std::to_string(k));
       }
       for (int i = 0; i < 4; ++i) {
         if (f.covariances[k](i, i) < 0.0) {
-          return Fail(error, name + ".covariances[" + std::to_string(k) +
+          return Fail(error, name() + ".covariances[" + std::to_string(k) +
                                  "] has negative variance " +
                                  Str(f.covariances[k](i, i)));
         }

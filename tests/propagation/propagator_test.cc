@@ -583,3 +583,33 @@ TEST(MomentPropagators, UnscentedBeatsLinearizationOnPolarToCartesian) {
 
 }  // namespace
 }  // namespace riskmpc
+
+namespace riskmpc {
+namespace {
+
+TEST(MonteCarloPropagator, FixesItsRandomNumbersByTheSeed) {
+  PropagatorOptions o;
+  o.mc_particles = 100;
+  std::string error;
+  auto a = CreatePropagator("montecarlo", o, &error);
+  auto b = CreatePropagator("montecarlo", o, &error);
+  o.mc_seed = 2;
+  auto c = CreatePropagator("montecarlo", o, &error);
+  NonlinearCase nc(*a);
+  Propagation pa, pb, pc;
+  ASSERT_TRUE(a->Propagate(nc.problem, nc.controls, false, &pa, &error));
+  ASSERT_TRUE(b->Propagate(nc.problem, nc.controls, false, &pb, &error));
+  ASSERT_TRUE(c->Propagate(nc.problem, nc.controls, false, &pc, &error));
+  const int K = nc.problem.horizon;
+  EXPECT_EQ(pa.stages[K].mean, pb.stages[K].mean);
+  EXPECT_EQ(pa.stages[K].losses[0].values, pb.stages[K].losses[0].values);
+  EXPECT_GT((pa.stages[K].mean - pc.stages[K].mean).norm(), 1e-8);
+  // Different seeds, same distribution: the two sample means agree within
+  // five standard errors of their difference.
+  const double sd = std::sqrt(pa.stages[K].covariance(0, 0));
+  EXPECT_NEAR(pa.stages[K].mean[0], pc.stages[K].mean[0],
+              5.0 * std::sqrt(2.0 / 100.0) * sd);
+}
+
+}  // namespace
+}  // namespace riskmpc
