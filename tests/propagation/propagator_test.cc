@@ -263,8 +263,7 @@ class NonlinearCase {
   SafetyLoss loss_;
 };
 
-TEST_P(PropagatorConformance, SensitivitiesMatchCentralDifferences) {
-  auto prop = Create(GetParam(), 40);
+void ExpectSensitivitiesMatchCentralDifferences(const Propagator* prop) {
   NonlinearCase nc(*prop);
   const int K = nc.problem.horizon;
   Propagation out, plus, minus;
@@ -309,6 +308,11 @@ TEST_P(PropagatorConformance, SensitivitiesMatchCentralDifferences) {
       }
     }
   }
+}
+
+TEST_P(PropagatorConformance, SensitivitiesMatchCentralDifferences) {
+  auto prop = Create(GetParam(), 40);
+  ExpectSensitivitiesMatchCentralDifferences(prop.get());
 }
 
 TEST_P(PropagatorConformance, ValuesDoNotDependOnRequestingSensitivities) {
@@ -609,6 +613,31 @@ TEST(MonteCarloPropagator, FixesItsRandomNumbersByTheSeed) {
   const double sd = std::sqrt(pa.stages[K].covariance(0, 0));
   EXPECT_NEAR(pa.stages[K].mean[0], pc.stages[K].mean[0],
               5.0 * std::sqrt(2.0 / 100.0) * sd);
+}
+
+}  // namespace
+}  // namespace riskmpc
+
+namespace riskmpc {
+namespace {
+
+TEST(UnscentedPropagator,
+     SensitivitiesMatchCentralDifferencesForEveryPointSet) {
+  struct Case {
+    const char* set;
+    double alpha;
+  };
+  for (const Case& c :
+       {Case{"scaled", 1e-2}, Case{"symmetric", 1.0}, Case{"cubature", 1.0}}) {
+    SCOPED_TRACE(std::string(c.set) + " alpha " + std::to_string(c.alpha));
+    PropagatorOptions o;
+    o.ut_point_set = c.set;
+    o.ut_alpha = c.alpha;
+    std::string error;
+    auto prop = CreatePropagator("ut", o, &error);
+    ASSERT_NE(prop, nullptr) << error;
+    ExpectSensitivitiesMatchCentralDifferences(prop.get());
+  }
 }
 
 }  // namespace
