@@ -610,32 +610,42 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   }
   if (mean) mean->resize(b, output_dim_);
   if (variance) variance->resize(b, output_dim_);
-  Matrix ks(n, b), q(d, b);
+  // Chunks of kChunk inputs: blocked triangular solves, with buffers small
+  // enough to stay in cache.
+  constexpr int kChunk = 32;
+  Matrix ks(n, kChunk), q(d, kChunk), m;
   for (const Block& block : blocks_) {
-    q = block.inv_lengthscales.asDiagonal() * z;
     const double sf2 = block.hyper.signal_variance;
-    for (int c = 0; c < b; ++c) {
-      internal::RbfVector(q.col(c).data(), block.points, n, sf2,
-                          ks.col(c).data());
-    }
     const int num_out = static_cast<int>(block.outputs.size());
-    if (mean) {
-      const Matrix m = ks.transpose() * block.alpha.topRows(n);
-      for (int a = 0; a < num_out; ++a) {
-        const int o = block.outputs[a];
-        mean->col(o) = (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
+    for (int start = 0; start < b; start += kChunk) {
+      const int len = std::min(kChunk, b - start);
+      q.leftCols(len) =
+          block.inv_lengthscales.asDiagonal() * z.middleCols(start, len);
+      for (int c = 0; c < len; ++c) {
+        internal::RbfVector(q.col(c).data(), block.points, n, sf2,
+                            ks.col(c).data());
       }
-    }
-    if (variance) {
-      block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
-          .solveInPlace(ks);
-      Vector var = (sf2 - ks.colwise().squaredNorm().array()).max(0.0);
-      if (options_.variance == GpVariance::kWithNoise) {
-        var.array() += block.hyper.noise_variance;
+      auto kc = ks.leftCols(len);
+      if (mean) {
+        m.noalias() = kc.transpose() * block.alpha.topRows(n);
+        for (int a = 0; a < num_out; ++a) {
+          const int o = block.outputs[a];
+          mean->col(o).segment(start, len) =
+              (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+        }
       }
-      for (int a = 0; a < num_out; ++a) {
-        const int o = block.outputs[a];
-        variance->col(o) = var * (y_scale_(o) * y_scale_(o));
+      if (variance) {
+        l.solveInPlace(kc);
+        Vector var = (sf2 - kc.colwise().squaredNorm().array()).max(0.0);
+        if (options_.variance == GpVariance::kWithNoise) {
+          var.array() += block.hyper.noise_variance;
+        }
+        for (int a = 0; a < num_out; ++a) {
+          const int o = block.outputs[a];
+          variance->col(o).segment(start, len) =
+              var * (y_scale_(o) * y_scale_(o));
+        }
       }
     }
   }

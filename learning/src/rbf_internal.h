@@ -45,8 +45,12 @@ inline void RbfVector(const double* q, const Matrix& points, int n,
       const double t = q[j] - p[j];
       r2 += t * t;
     }
-    k[i] = sf2 * std::exp(-0.5 * r2);
+    k[i] = -0.5 * r2;
   }
+  // Eigen's vectorised exp: several times faster than n calls to std::exp,
+  // and the exponentials dominate prediction at small M.
+  Eigen::Map<Eigen::ArrayXd> kv(k, n);
+  kv = sf2 * kv.exp();
 }
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ji - q_j sum c.

@@ -1,0 +1,100 @@
+#!/usr/bin/python3
+"""Times riskmpc's GP prediction against scikit-learn's, side by side.
+
+Both sides use the same data (the formulas of bench/gp_benchmark.cc), M = 50
+training points in d = 6, kernel ConstantKernel(1) * RBF(ones(6)) +
+WhiteKernel(0.01) at fixed hyperparameters, and predict the mean and the
+standard deviation (riskmpc: the variance) of the same batches of B inputs.
+riskmpc is timed by the gp_benchmark binary (BM_GpPredictBatch: blocked
+batch prediction; BM_GpPredictBatchPointwise: one allocation-free Predict per
+input), scikit-learn by process CPU time around predict(X, return_std=True).
+CPU time on both sides, so that load from other processes counts less.
+
+    /usr/bin/python3 scripts/compare_sklearn_gp.py --benchmark build/bench/gp_benchmark
+"""
+import argparse
+import json
+import subprocess
+import time
+
+import numpy as np
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+D = 6
+
+
+def inputs(m):
+    i = np.arange(m)[:, None] + 1.0
+    j = np.arange(D)[None, :]
+    return 2.0 * np.sin(1.7 * i * (j + 1) + 0.3 * j)
+
+
+def targets(x):
+    return 0.1 * np.cos(3.0 * x[:, 0]) + np.sin(x).sum(axis=1)
+
+
+def queries(b):
+    i = np.arange(b)[:, None] + 1.0
+    j = np.arange(D)[None, :]
+    return 2.0 * np.sin(0.37 * i * (j + 2) + 1.1)
+
+
+def time_sklearn(gp, xq, min_seconds):
+    gp.predict(xq, return_std=True)  # warm up
+    best = float("inf")
+    for _ in range(5):
+        n = 0
+        start = time.process_time()
+        while True:
+            gp.predict(xq, return_std=True)
+            n += 1
+            elapsed = time.process_time() - start
+            if elapsed >= min_seconds / 5:
+                break
+        best = min(best, elapsed / n)
+    return best * 1e6  # microseconds
+
+
+def time_riskmpc(binary, min_time):
+    out = subprocess.run(
+        [binary, "--benchmark_filter=BM_GpPredictBatch",
+         "--benchmark_format=json", "--benchmark_repetitions=3",
+         "--benchmark_report_aggregates_only=true",
+         f"--benchmark_min_time={min_time}"],
+        check=True, capture_output=True, text=True).stdout
+    results = {}
+    for b in json.loads(out)["benchmarks"]:
+        if b.get("aggregate_name") != "median":
+            continue
+        name = b["run_name"]  # e.g. BM_GpPredictBatch/M:50/B:13
+        kind = "pointwise" if "Pointwise" in name else "batch"
+        batch = int(name.split("B:")[1])
+        assert b["time_unit"] == "us"
+        results[(kind, batch)] = b["cpu_time"]
+    return results
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--benchmark", default="build/bench/gp_benchmark")
+    parser.add_argument("--min-time", type=float, default=0.3)
+    args = parser.parse_args()
+
+    x = inputs(50)
+    y = targets(x)
+    kernel = ConstantKernel(1.0) * RBF(np.ones(D)) + WhiteKernel(0.01)
+    gp = GaussianProcessRegressor(kernel, alpha=0.0, optimizer=None).fit(x, y)
+    ours = time_riskmpc(args.benchmark, args.min_time)
+    print("| B | scikit-learn predict (us) | riskmpc PredictBatch (us) | "
+          "riskmpc Predict loop (us) | speed-up (best riskmpc) |")
+    print("|---:|---:|---:|---:|---:|")
+    for b in (1, 13, 100, 1000):
+        sk = time_sklearn(gp, queries(b), args.min_time)
+        batch, loop = ours[("batch", b)], ours[("pointwise", b)]
+        print(f"| {b} | {sk:.1f} | {batch:.1f} | {loop:.1f} | "
+              f"{sk / min(batch, loop):.1f}x |")
+
+
+if __name__ == "__main__":
+    main()
