@@ -66,8 +66,14 @@ void BM_GpFit(benchmark::State& state) {
     benchmark::DoNotOptimize(gp.Fit(x, y, {Hyper()}, nullptr));
   }
 }
-BENCHMARK(BM_GpFit)->ArgName("M")->Arg(25)->Arg(50)->Arg(100)->Arg(200)
-    ->Arg(500)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpFit)
+    ->ArgName("M")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(500)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_GpLearnHyperparameters(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
@@ -80,8 +86,12 @@ void BM_GpLearnHyperparameters(benchmark::State& state) {
         x, y, GpHyperparameters::Default(kDim), options, &learned, nullptr));
   }
 }
-BENCHMARK(BM_GpLearnHyperparameters)->ArgName("M")->Arg(25)->Arg(50)
-    ->Arg(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpLearnHyperparameters)
+    ->ArgName("M")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_GpWindowUpdate(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));
@@ -100,8 +110,14 @@ void BM_GpWindowUpdate(benchmark::State& state) {
     next = (next + 1) % pool;
   }
 }
-BENCHMARK(BM_GpWindowUpdate)->ArgName("M")->Arg(25)->Arg(50)->Arg(100)
-    ->Arg(200)->Arg(500)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpWindowUpdate)
+    ->ArgName("M")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(500)
+    ->Unit(benchmark::kMicrosecond);
 
 void PredictLoop(benchmark::State& state, bool jacobians) {
   const int m = static_cast<int>(state.range(0));
@@ -121,11 +137,25 @@ void PredictLoop(benchmark::State& state, bool jacobians) {
   }
 }
 void BM_GpPredict(benchmark::State& state) { PredictLoop(state, false); }
-void BM_GpPredictJacobians(benchmark::State& state) { PredictLoop(state, true); }
-BENCHMARK(BM_GpPredict)->ArgName("M")->Arg(25)->Arg(50)->Arg(100)->Arg(200)
-    ->Arg(500)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_GpPredictJacobians)->ArgName("M")->Arg(25)->Arg(50)->Arg(100)
-    ->Arg(200)->Arg(500)->Unit(benchmark::kMicrosecond);
+void BM_GpPredictJacobians(benchmark::State& state) {
+  PredictLoop(state, true);
+}
+BENCHMARK(BM_GpPredict)
+    ->ArgName("M")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(500)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpPredictJacobians)
+    ->ArgName("M")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(500)
+    ->Unit(benchmark::kMicrosecond);
 
 // The ego residual model: 4 outputs, mean + variance + both Jacobians w.r.t.
 // the 6 inputs; one GP per output (the default) or shared hyperparameters.
@@ -149,7 +179,10 @@ void BM_GpResidualModelPredict(benchmark::State& state) {
     next = (next + 1) & 63;
   }
 }
-BENCHMARK(BM_GpResidualModelPredict)->ArgName("shared")->Arg(0)->Arg(1)
+BENCHMARK(BM_GpResidualModelPredict)
+    ->ArgName("shared")
+    ->Arg(0)
+    ->Arg(1)
     ->Unit(benchmark::kMicrosecond);
 
 // Mean and variance for a batch of B inputs, M = 50 (as scikit-learn's
@@ -165,8 +198,10 @@ void BM_GpPredictBatch(benchmark::State& state) {
     benchmark::DoNotOptimize(gp.PredictBatch(q, &mean, &var));
   }
 }
-BENCHMARK(BM_GpPredictBatch)->ArgNames({"M", "B"})
-    ->ArgsProduct({{50}, {1, 13, 100, 1000}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpPredictBatch)
+    ->ArgNames({"M", "B"})
+    ->ArgsProduct({{50}, {1, 13, 100, 1000}})
+    ->Unit(benchmark::kMicrosecond);
 
 // The same batch one point at a time with the allocation-free Predict.
 void BM_GpPredictBatchPointwise(benchmark::State& state) {
@@ -184,8 +219,10 @@ void BM_GpPredictBatchPointwise(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_GpPredictBatchPointwise)->ArgNames({"M", "B"})
-    ->ArgsProduct({{50}, {1, 13, 100, 1000}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GpPredictBatchPointwise)
+    ->ArgNames({"M", "B"})
+    ->ArgsProduct({{50}, {1, 13, 100, 1000}})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_SparseGpFit(benchmark::State& state) {
   const int n = 2000, m = static_cast<int>(state.range(0));
@@ -197,7 +234,10 @@ void BM_SparseGpFit(benchmark::State& state) {
     benchmark::DoNotOptimize(gp.Fit(x, y, Hyper(), nullptr));
   }
 }
-BENCHMARK(BM_SparseGpFit)->ArgName("m")->Arg(20)->Arg(50)
+BENCHMARK(BM_SparseGpFit)
+    ->ArgName("m")
+    ->Arg(20)
+    ->Arg(50)
     ->Unit(benchmark::kMicrosecond);
 
 void BM_SparseGpPredictJacobians(benchmark::State& state) {
@@ -218,7 +258,10 @@ void BM_SparseGpPredictJacobians(benchmark::State& state) {
     next = (next + 1) & 63;
   }
 }
-BENCHMARK(BM_SparseGpPredictJacobians)->ArgName("m")->Arg(20)->Arg(50)
+BENCHMARK(BM_SparseGpPredictJacobians)
+    ->ArgName("m")
+    ->Arg(20)
+    ->Arg(50)
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

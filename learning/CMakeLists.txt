@@ -7,5 +7,6 @@ riskmpc_add_module(learning
     src/gp_residual_model.cc
     src/gp_transition_model.cc
     src/hyperparameter_fit.cc
+    src/mean_variance_model.cc
     src/sparse_gp.cc
   DEPS riskmpc::core)

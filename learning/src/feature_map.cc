@@ -15,7 +15,8 @@ using FeatureMapRegistry = Registry<FeatureMap, FeatureMap::Options>;
 class SelectFeatureMap final : public FeatureMap {
  public:
   SelectFeatureMap(std::string name, int input_dim, std::vector<int> indices)
-      : name_(std::move(name)), input_dim_(input_dim),
+      : name_(std::move(name)),
+        input_dim_(input_dim),
         indices_(std::move(indices)) {}
   int NumInputs() const override { return input_dim_; }
   int NumOutputs() const override { return static_cast<int>(indices_.size()); }
@@ -41,7 +42,9 @@ class HeadingTrigFeatureMap final : public FeatureMap {
  public:
   HeadingTrigFeatureMap(std::string name, int input_dim, int heading,
                         std::vector<int> rest)
-      : name_(std::move(name)), input_dim_(input_dim), heading_(heading),
+      : name_(std::move(name)),
+        input_dim_(input_dim),
+        heading_(heading),
         rest_(std::move(rest)) {}
   int NumInputs() const override { return input_dim_; }
   int NumOutputs() const override { return 2 + static_cast<int>(rest_.size()); }
@@ -79,35 +82,32 @@ void RegisterBuiltins() {
       return std::make_unique<SelectFeatureMap>("identity", o.input_dim, all);
     });
     FeatureMapRegistry::Register(
-        "select", [](const FeatureMap::Options& o) -> std::unique_ptr<FeatureMap> {
+        "select",
+        [](const FeatureMap::Options& o) -> std::unique_ptr<FeatureMap> {
           if (o.indices.empty()) return nullptr;
           return std::make_unique<SelectFeatureMap>("select", o.input_dim,
                                                     o.indices);
         });
-    FeatureMapRegistry::Register("ego_position_free",
-                                 [](const FeatureMap::Options&) {
-                                   return std::make_unique<SelectFeatureMap>(
-                                       "ego_position_free", 6,
-                                       std::vector<int>{2, 3, 4, 5});
-                                 });
-    FeatureMapRegistry::Register("ego_heading_trig",
-                                 [](const FeatureMap::Options&) {
-                                   return std::make_unique<HeadingTrigFeatureMap>(
-                                       "ego_heading_trig", 6, 2,
-                                       std::vector<int>{3, 4, 5});
-                                 });
-    FeatureMapRegistry::Register("obstacle_xyv",
-                                 [](const FeatureMap::Options&) {
-                                   return std::make_unique<SelectFeatureMap>(
-                                       "obstacle_xyv", 4,
-                                       std::vector<int>{0, 1, 3});
-                                 });
-    FeatureMapRegistry::Register("obstacle_heading_trig",
-                                 [](const FeatureMap::Options&) {
-                                   return std::make_unique<HeadingTrigFeatureMap>(
-                                       "obstacle_heading_trig", 4, 2,
-                                       std::vector<int>{3});
-                                 });
+    FeatureMapRegistry::Register(
+        "ego_position_free", [](const FeatureMap::Options&) {
+          return std::make_unique<SelectFeatureMap>(
+              "ego_position_free", 6, std::vector<int>{2, 3, 4, 5});
+        });
+    FeatureMapRegistry::Register(
+        "ego_heading_trig", [](const FeatureMap::Options&) {
+          return std::make_unique<HeadingTrigFeatureMap>(
+              "ego_heading_trig", 6, 2, std::vector<int>{3, 4, 5});
+        });
+    FeatureMapRegistry::Register(
+        "obstacle_xyv", [](const FeatureMap::Options&) {
+          return std::make_unique<SelectFeatureMap>("obstacle_xyv", 4,
+                                                    std::vector<int>{0, 1, 3});
+        });
+    FeatureMapRegistry::Register(
+        "obstacle_heading_trig", [](const FeatureMap::Options&) {
+          return std::make_unique<HeadingTrigFeatureMap>(
+              "obstacle_heading_trig", 4, 2, std::vector<int>{3});
+        });
   });
 }
 

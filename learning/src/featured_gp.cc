@@ -56,9 +56,9 @@ bool FeaturedGp::Fit(const Matrix& inputs, const Matrix& targets,
     return false;
   }
   if (inputs.rows() != targets.rows()) {
-    report->message = "mismatched dimensions: " +
-                      std::to_string(inputs.rows()) + " inputs but " +
-                      std::to_string(targets.rows()) + " targets";
+    report->message =
+        "mismatched dimensions: " + std::to_string(inputs.rows()) +
+        " inputs but " + std::to_string(targets.rows()) + " targets";
     return false;
   }
   // A dataset longer than the window: keep its most recent part.

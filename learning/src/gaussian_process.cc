@@ -21,7 +21,8 @@ void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
   for (int b = 0; b < n; ++b) {
     (*k)(b, b) = sf2;
     for (int a = b + 1; a < n; ++a) {
-      const double v = sf2 * std::exp(-0.5 * (p.col(a) - p.col(b)).squaredNorm());
+      const double v =
+          sf2 * std::exp(-0.5 * (p.col(a) - p.col(b)).squaredNorm());
       (*k)(a, b) = v;
       (*k)(b, a) = v;
     }
@@ -104,8 +105,7 @@ bool GaussianProcess::Options::IsValid(std::string* error) const {
     return fail("initial_jitter must be > 0, got " + Num(initial_jitter));
   }
   if (!(max_jitter >= initial_jitter) || !std::isfinite(max_jitter)) {
-    return fail("max_jitter must be >= initial_jitter, got " +
-                Num(max_jitter));
+    return fail("max_jitter must be >= initial_jitter, got " + Num(max_jitter));
   }
   if (window_size < 0 || window_size == 1) {
     return fail("window_size must be 0 or >= 2, got " +
@@ -249,7 +249,8 @@ bool GaussianProcess::Fit(const Matrix& X, const Matrix& Y,
   next.z_.resize(d, next.capacity_);
   next.t_.resize(next.capacity_, p);
   for (int i = 0; i < n; ++i) {
-    next.z_.col(i) = ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
+    next.z_.col(i) =
+        ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
     next.t_.row(i) =
         ((Y.row(i).transpose() - ym).array() / ys.array()).transpose();
   }
@@ -308,9 +309,8 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     }
     block.hyper = hyper_[block.outputs[0]];
     const Vector& l = block.hyper.lengthscales;
-    block.inv_lengthscales =
-        l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
-                      : Vector((1.0 / l.array()).matrix());
+    block.inv_lengthscales = l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
+                                           : Vector((1.0 / l.array()).matrix());
     block.points = Matrix::Zero(d, capacity_);
     for (int i = 0; i < n; ++i) {
       block.points.col(i) =
@@ -340,15 +340,15 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
       if (llt.info() == Eigen::Success && (kl.diagonal().array() > 0.0).all()) {
         break;
       }
-      jitter = jitter == 0.0 ? options_.initial_jitter * mean_diag
-                             : 10.0 * jitter;
+      jitter =
+          jitter == 0.0 ? options_.initial_jitter * mean_diag : 10.0 * jitter;
       if (jitter > options_.max_jitter * mean_diag) {
-        report->message =
-            "kernel matrix of output " + std::to_string(block.outputs[0]) +
-            " is not positive definite even with jitter " +
-            Num(options_.max_jitter) +
-            " * mean(diag K) (Options.max_jitter); try a larger "
-            "noise_variance or shorter lengthscales";
+        report->message = "kernel matrix of output " +
+                          std::to_string(block.outputs[0]) +
+                          " is not positive definite even with jitter " +
+                          Num(options_.max_jitter) +
+                          " * mean(diag K) (Options.max_jitter); try a larger "
+                          "noise_variance or shorter lengthscales";
         return false;
       }
     }
@@ -382,7 +382,8 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
   }
   report->success = true;
   std::string joined;
-  for (const auto& w : report->warnings) joined += (joined.empty() ? "" : "; ") + w;
+  for (const auto& w : report->warnings)
+    joined += (joined.empty() ? "" : "; ") + w;
   report->message = joined;
   return true;
 }
@@ -436,21 +437,21 @@ bool GaussianProcess::Slide(const double* x, const double* y,
     }
     n = m;
   }
-  Vector z = ((Eigen::Map<const Vector>(x, d) - x_mean_).array() /
-              x_scale_.array())
-                 .matrix();
+  Vector z =
+      ((Eigen::Map<const Vector>(x, d) - x_mean_).array() / x_scale_.array())
+          .matrix();
   z_.col(n) = z;
   for (int o = 0; o < p; ++o) t_(n, o) = (y[o] - y_mean_(o)) / y_scale_(o);
   bool added = true;
   for (Block& block : blocks_) {
-    block.points.col(n) =
-        (z.array() * block.inv_lengthscales.array()).matrix();
+    block.points.col(n) = (z.array() * block.inv_lengthscales.array()).matrix();
     internal::Scratch scratch(n, 1);
     double* kv = scratch.vec(0);
     internal::RbfVector(block.points.col(n).data(), block.points, n,
                         block.hyper.signal_variance, kv);
     Eigen::Map<Vector> c(kv, n);
-    block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
+    block.factor.topLeftCorner(n, n)
+        .triangularView<Eigen::Lower>()
         .solveInPlace(c);
     const double pivot2 = block.hyper.signal_variance +
                           block.hyper.noise_variance + block.jitter -
@@ -460,7 +461,9 @@ bool GaussianProcess::Slide(const double* x, const double* y,
       // new point up everywhere (the oldest stays dropped).
       report->message =
           "the new point makes the kernel matrix numerically singular "
-          "(pivot " + Num(pivot2) + "); it was not added; refit with more "
+          "(pivot " +
+          Num(pivot2) +
+          "); it was not added; refit with more "
           "jitter or noise";
       added = false;
       break;
@@ -520,9 +523,10 @@ double GaussianProcess::LogMarginalLikelihood() const {
   const int n = num_points_;
   for (const Block& block : blocks_) {
     for (size_t c = 0; c < block.outputs.size(); ++c) {
-      total += -0.5 * t_.col(block.outputs[c]).head(n).dot(
-                          block.alpha.col(c).head(n)) -
-               0.5 * block.log_det - 0.5 * n * kLog2Pi;
+      total +=
+          -0.5 *
+              t_.col(block.outputs[c]).head(n).dot(block.alpha.col(c).head(n)) -
+          0.5 * block.log_det - 0.5 * n * kLog2Pi;
     }
   }
   return total;
@@ -578,7 +582,8 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                                      : 0.0);
     if (!std::isfinite(var)) return false;
     if (variance_jacobian != nullptr) {
-      block.factor.topLeftCorner(n, n).transpose()
+      block.factor.topLeftCorner(n, n)
+          .transpose()
           .triangularView<Eigen::Upper>()
           .solveInPlace(vv);  // w = K^-1 k*
       for (int i = 0; i < n; ++i) c[i] = k[i] * v[i];

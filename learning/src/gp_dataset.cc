@@ -57,7 +57,8 @@ bool BuildResidualDataset(const std::vector<EgoState>& states,
     for (int i = 0; i < kStateDim; ++i) xu[i] = states[t](i);
     for (int i = 0; i < kInputDim; ++i) xu[kStateDim + i] = inputs[t](i);
     if (!Finite(xu, 6) || !Finite(states[t + 1].data(), kStateDim)) {
-      if (error) *error = "non-finite state or input at t = " + std::to_string(t);
+      if (error)
+        *error = "non-finite state or input at t = " + std::to_string(t);
       return false;
     }
     if (!nominal.Evaluate(xu, next, nullptr) || !Finite(next, kStateDim)) {
@@ -98,7 +99,8 @@ bool BuildObstacleDataset(const std::vector<ObstacleState>& states,
   for (int t = first; t < t_total; ++t) {
     if (!Finite(states[t].data(), kObstacleDim) ||
         !Finite(states[t + 1].data(), kObstacleDim)) {
-      if (error) *error = "non-finite obstacle state at t = " + std::to_string(t);
+      if (error)
+        *error = "non-finite obstacle state at t = " + std::to_string(t);
       return false;
     }
     const int r = t - first;

@@ -45,10 +45,11 @@ bool GpResidualModel::Fit(const GpDataset& data, bool learn_hyperparameters,
   }
   if (data.inputs.cols() != 6 || data.targets.cols() != 4) {
     *report = GpFitReport();
-    report->message = "residual data must be M x 6 inputs and M x 4 "
-                      "targets, got " + std::to_string(data.inputs.cols()) +
-                      " and " + std::to_string(data.targets.cols()) +
-                      " columns";
+    report->message =
+        "residual data must be M x 6 inputs and M x 4 "
+        "targets, got " +
+        std::to_string(data.inputs.cols()) + " and " +
+        std::to_string(data.targets.cols()) + " columns";
     return false;
   }
   return model_->Fit(data.inputs, data.targets, options_.initial,
@@ -61,11 +62,10 @@ bool GpResidualModel::Push(const double* xu, const double* residual,
   return model_->Push(xu, residual, report);
 }
 
-bool GpResidualModel::Predict(const double* xu, double* mean,
-                              double* variance, double* mean_jacobian,
+bool GpResidualModel::Predict(const double* xu, double* mean, double* variance,
+                              double* mean_jacobian,
                               double* variance_jacobian) const {
-  return model_->Predict(xu, mean, variance, mean_jacobian,
-                         variance_jacobian);
+  return model_->Predict(xu, mean, variance, mean_jacobian, variance_jacobian);
 }
 
 bool GpResidualModel::fitted() const { return model_->gp().fitted(); }

@@ -60,10 +60,11 @@ bool GpTransitionModel::Fit(const GpDataset& data, bool learn_hyperparameters,
   }
   if (data.inputs.cols() != 4 || data.targets.cols() != 4) {
     *report = GpFitReport();
-    report->message = "obstacle data must be M x 4 inputs and M x 4 "
-                      "targets, got " + std::to_string(data.inputs.cols()) +
-                      " and " + std::to_string(data.targets.cols()) +
-                      " columns";
+    report->message =
+        "obstacle data must be M x 4 inputs and M x 4 "
+        "targets, got " +
+        std::to_string(data.inputs.cols()) + " and " +
+        std::to_string(data.targets.cols()) + " columns";
     return false;
   }
   const int p = static_cast<int>(options_.learned_outputs.size());

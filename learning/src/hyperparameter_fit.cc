@@ -137,8 +137,8 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
     theta = theta.cwiseMax(lo).cwiseMin(hi);
     ++report->num_starts;
     double lml0;
-    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta),
-                                 &lml0, nullptr, nullptr)) {
+    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta), &lml0,
+                                 nullptr, nullptr)) {
       ++report->num_failed_starts;
       continue;
     }
@@ -147,8 +147,8 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
     ceres::Solve(solver_options, problem, theta.data(), &summary);
     theta = theta.cwiseMax(lo).cwiseMin(hi);
     double lml;
-    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta),
-                                 &lml, nullptr, nullptr)) {
+    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta), &lml,
+                                 nullptr, nullptr)) {
       ++report->num_failed_starts;
       continue;
     }
@@ -158,8 +158,9 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
     }
   }
   if (best_theta.size() == 0) {
-    report->message = "no start could be evaluated: K + sn2 I was never "
-                      "positive definite";
+    report->message =
+        "no start could be evaluated: K + sn2 I was never "
+        "positive definite";
     return false;
   }
   *learned = GpHyperparameters::FromLog(best_theta);
@@ -193,8 +194,8 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
     for (int o = 0; o < gp->NumOutputs(); ++o) {
       GpHyperparameters h;
       HyperparameterFitReport r;
-      if (!LearnHyperparameters(z, y.col(o), gp->hyperparameters()[o],
-                                options, &h, &r)) {
+      if (!LearnHyperparameters(z, y.col(o), gp->hyperparameters()[o], options,
+                                &h, &r)) {
         *report = r;
         report->message = "output " + std::to_string(o) + ": " + r.message;
         return false;
@@ -211,8 +212,8 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
   GpFitReport fit;
   if (!gp->Refit(learned, &fit)) {
     report->success = false;
-    report->message = "refit with the learned hyperparameters failed: " +
-                      fit.message;
+    report->message =
+        "refit with the learned hyperparameters failed: " + fit.message;
     return false;
   }
   report->success = true;

@@ -35,8 +35,8 @@ class Scratch {
 
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (d x n) and q already divided by
 // the lengthscales.
-inline void RbfVector(const double* q, const Matrix& points, int n,
-                      double sf2, double* k) {
+inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
+                      double* k) {
   const int d = static_cast<int>(points.rows());
   const double* p = points.data();
   for (int i = 0; i < n; ++i, p += d) {

@@ -21,7 +21,8 @@ bool SparseGp::Options::IsValid(std::string* error) const {
     return false;
   }
   if (!(jitter >= 0.0) || !std::isfinite(jitter)) {
-    if (error) *error = "SparseGp::Options.jitter must be >= 0, got " + Num(jitter);
+    if (error)
+      *error = "SparseGp::Options.jitter must be >= 0, got " + Num(jitter);
     return false;
   }
   return true;
@@ -125,9 +126,10 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   kuu.diagonal().array() += options_.jitter * sf2;
   Eigen::LLT<Matrix> llt_u(kuu);
   if (llt_u.info() != Eigen::Success) {
-    return fail("Kuu is not positive definite: inducing inputs too close "
-                "together; raise SparseGp::Options.jitter (now " +
-                Num(options_.jitter) + ")");
+    return fail(
+        "Kuu is not positive definite: inducing inputs too close "
+        "together; raise SparseGp::Options.jitter (now " +
+        Num(options_.jitter) + ")");
   }
   const Matrix lu = llt_u.matrixL();
   Matrix a = lu.triangularView<Eigen::Lower>().solve(kuf) / sn;  // m x n
@@ -149,8 +151,9 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   double elbo = 0.0;
   for (int o = 0; o < p; ++o) {
     const double fit = t.col(o).squaredNorm() / sn2 - c.col(o).squaredNorm();
-    const double v = -0.5 * n * kLog2Pi - 0.5 * (n * std::log(sn2) + log_det_b) -
-                     0.5 * fit - trace_term;
+    const double v = -0.5 * n * kLog2Pi -
+                     0.5 * (n * std::log(sn2) + log_det_b) - 0.5 * fit -
+                     trace_term;
     report->log_marginal_likelihood[o] = v;
     elbo += v;
   }
@@ -181,8 +184,7 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
 }
 
 bool SparseGp::Predict(const double* x, double* mean, double* variance,
-                       double* mean_jacobian,
-                       double* variance_jacobian) const {
+                       double* mean_jacobian, double* variance_jacobian) const {
   if (!fitted()) return false;
   const int d = input_dim_, m = num_inducing_;
   constexpr int kMaxDim = 64;
@@ -201,7 +203,9 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
   Eigen::Map<const Vector> kv(k, m);
   for (int o = 0; o < output_dim_; ++o) {
     const double* al = alpha_.col(o).data();
-    if (mean) mean[o] = y_mean_(o) + y_scale_(o) * kv.dot(Eigen::Map<const Vector>(al, m));
+    if (mean)
+      mean[o] =
+          y_mean_(o) + y_scale_(o) * kv.dot(Eigen::Map<const Vector>(al, m));
     if (mean_jacobian) {
       for (int i = 0; i < m; ++i) c[i] = k[i] * al[i];
       internal::RbfGradient(q, points_, m, c, g);
@@ -219,8 +223,9 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
   lb_.triangularView<Eigen::Lower>().solveInPlace(bv);  // b = LB^-1 a
   double latent = sf2 - av.squaredNorm() + bv.squaredNorm();
   if (latent < 0.0) latent = 0.0;
-  const double var =
-      latent + (options_.variance == GpVariance::kWithNoise ? hyper_.noise_variance : 0.0);
+  const double var = latent + (options_.variance == GpVariance::kWithNoise
+                                   ? hyper_.noise_variance
+                                   : 0.0);
   if (variance_jacobian) {
     // w = Lu^-T (a - LB^-T b); d latent / dq = -2 w^T dk/dq.
     lb_.transpose().triangularView<Eigen::Upper>().solveInPlace(bv);

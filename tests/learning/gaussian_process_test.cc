@@ -113,7 +113,8 @@ TEST(GpLogMarginalLikelihood, SumsIndependentOutputs) {
   double both, first, second;
   Vector g_both, g_first, g_second;
   ASSERT_TRUE(GpLogMarginalLikelihood(x, y, h, &both, &g_both, nullptr));
-  ASSERT_TRUE(GpLogMarginalLikelihood(x, y.col(0), h, &first, &g_first, nullptr));
+  ASSERT_TRUE(
+      GpLogMarginalLikelihood(x, y.col(0), h, &first, &g_first, nullptr));
   ASSERT_TRUE(
       GpLogMarginalLikelihood(x, y.col(1), h, &second, &g_second, nullptr));
   EXPECT_NEAR(both, first + second, 1e-9);
@@ -156,8 +157,10 @@ TEST(GaussianProcess, JacobiansMatchCentralDifferences) {
           },
           xq, 3, 4);
       for (int i = 0; i < 12; ++i) {
-        EXPECT_NEAR(dmean[i], fd_mean[i], 1e-6 * std::max(1.0, std::abs(fd_mean[i])));
-        EXPECT_NEAR(dvar[i], fd_var[i], 1e-6 * std::max(1.0, std::abs(fd_var[i])));
+        EXPECT_NEAR(dmean[i], fd_mean[i],
+                    1e-6 * std::max(1.0, std::abs(fd_mean[i])));
+        EXPECT_NEAR(dvar[i], fd_var[i],
+                    1e-6 * std::max(1.0, std::abs(fd_var[i])));
       }
       // The Jacobian is not trivially zero.
       EXPECT_GT(Eigen::Map<Vector>(dvar, 12).norm(), 1e-3);
@@ -270,8 +273,8 @@ TEST(GaussianProcess, RejectsMismatchedDimensions) {
   SmoothData(10, 3, 1, 1, &x, &y);
   GaussianProcess gp;
   GpFitReport report;
-  EXPECT_FALSE(gp.Fit(x, y.topRows(9), {GpHyperparameters::Default(3)},
-                      &report));
+  EXPECT_FALSE(
+      gp.Fit(x, y.topRows(9), {GpHyperparameters::Default(3)}, &report));
   EXPECT_NE(report.message.find("9"), std::string::npos) << report.message;
   EXPECT_FALSE(gp.Fit(x, y, {GpHyperparameters::Default(4)}, &report));
   EXPECT_NE(report.message.find("lengthscales"), std::string::npos)
@@ -429,7 +432,8 @@ TEST(GaussianProcess, SlideEqualsAFullRefitOfTheWindow) {
       Vector zq(6);
       for (int j = 0; j < 6; ++j) {
         const double mu = stats_x.col(j).mean();
-        const double sd = std::sqrt((stats_x.col(j).array() - mu).square().mean());
+        const double sd =
+            std::sqrt((stats_x.col(j).array() - mu).square().mean());
         zq(j) = (xq(j) - mu) / sd;
       }
       double m2[4], v2[4];
@@ -438,7 +442,8 @@ TEST(GaussianProcess, SlideEqualsAFullRefitOfTheWindow) {
         const double mu = y.col(o).head(30).mean();
         const double sd =
             std::sqrt((y.col(o).head(30).array() - mu).square().mean());
-        EXPECT_NEAR(m1[o], mu + sd * m2[o], 1e-10 * std::max(1.0, std::abs(m1[o])));
+        EXPECT_NEAR(m1[o], mu + sd * m2[o],
+                    1e-10 * std::max(1.0, std::abs(m1[o])));
         EXPECT_NEAR(v1[o], sd * sd * v2[o], 1e-10 * std::max(1.0, v1[o]));
       }
     }
@@ -473,7 +478,8 @@ TEST(LearnHyperparameters, ReachesScikitLearnsOptimum) {
     ASSERT_TRUE(LearnHyperparameters(options, &gp, &report)) << report.message;
     const double sklearn_lml = ref["optimized"][o]["lml"];
     EXPECT_GE(report.log_marginal_likelihood, sklearn_lml - 1e-3);
-    EXPECT_NEAR(gp.LogMarginalLikelihood(), report.log_marginal_likelihood, 1e-8);
+    EXPECT_NEAR(gp.LogMarginalLikelihood(), report.log_marginal_likelihood,
+                1e-8);
     EXPECT_GT(report.log_marginal_likelihood,
               report.initial_log_marginal_likelihood);
   }
@@ -485,10 +491,10 @@ TEST(LearnHyperparameters, IsReproducibleForAFixedSeed) {
   HyperparameterFitOptions options;
   options.num_restarts = 2;
   GpHyperparameters a, b;
-  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3),
-                                   options, &a, nullptr));
-  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3),
-                                   options, &b, nullptr));
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), options,
+                                   &a, nullptr));
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), options,
+                                   &b, nullptr));
   EXPECT_EQ(a.ToLog(), b.ToLog());
 }
 
@@ -524,9 +530,9 @@ TEST(LearnHyperparameters, LearnsOneSetPerOutputWhenNotShared) {
   GaussianProcess::Options options;
   options.share_hyperparameters = false;
   GaussianProcess gp(options);
-  ASSERT_TRUE(gp.Fit(x, y,
-                     {GpHyperparameters::Default(2), GpHyperparameters::Default(2)},
-                     nullptr));
+  ASSERT_TRUE(gp.Fit(
+      x, y, {GpHyperparameters::Default(2), GpHyperparameters::Default(2)},
+      nullptr));
   HyperparameterFitOptions fit;
   fit.num_restarts = 1;
   HyperparameterFitReport report;

@@ -8,6 +8,7 @@
 #include "riskmpc/learning/gp_dataset.h"
 #include "riskmpc/learning/gp_residual_model.h"
 #include "riskmpc/learning/gp_transition_model.h"
+#include "riskmpc/learning/mean_variance_model.h"
 #include "test_util.h"
 
 namespace riskmpc {
@@ -135,10 +136,10 @@ TEST(BuildObstacleDataset, WrapsHeadingIncrementsAcrossPi) {
                                   ObstacleState(0.3, 0, -M_PI + 0.05, 3),
                                   ObstacleState(0.6, 0, -M_PI + 0.15, 3.5)};
   GpDataset inc, next;
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kIncrement, 0, &inc,
-                                   nullptr));
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kNextState, 0, &next,
-                                   nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 0, &inc, nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kNextState, 0, &next, nullptr));
   ASSERT_EQ(inc.size(), 2);
   EXPECT_NEAR(inc.targets(0, kPhi), 0.1, 1e-12);
   EXPECT_NEAR(inc.targets(1, kV), 0.5, 1e-12);
@@ -154,7 +155,8 @@ TEST(GpResidualModel, LearnsTheMismatchOfAShorterCarWithDrag) {
   DriveTrajectory(120, 2, &states, &inputs);
   KinematicBicycleModel nominal;
   GpDataset train;
-  ASSERT_TRUE(BuildResidualDataset(states, inputs, nominal, 50, &train, nullptr));
+  ASSERT_TRUE(
+      BuildResidualDataset(states, inputs, nominal, 50, &train, nullptr));
   GpResidualModel g;
   GpFitReport report;
   ASSERT_TRUE(g.Fit(train, true, &report)) << report.message;
@@ -278,8 +280,8 @@ std::vector<ObstacleState> TurningObstacle(int steps) {
 TEST(GpTransitionModel, PredictsTheNextObstacleState) {
   const auto s = TurningObstacle(60);
   GpDataset data;
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data,
-                                   nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data, nullptr));
   for (const char* features : {"obstacle_xyv", "obstacle_heading_trig"}) {
     SCOPED_TRACE(features);
     GpTransitionModel::Options options;
@@ -300,8 +302,8 @@ TEST(GpTransitionModel, PredictsTheNextObstacleState) {
 TEST(GpTransitionModel, JacobianIsIdentityPlusTheIncrementJacobian) {
   const auto s = TurningObstacle(60);
   GpDataset data;
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data,
-                                   nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data, nullptr));
   GpTransitionModel::Options options;
   options.feature_map = "obstacle_heading_trig";
   GpTransitionModel env(options);
@@ -329,8 +331,8 @@ TEST(GpTransitionModel, JacobianIsIdentityPlusTheIncrementJacobian) {
 TEST(GpTransitionModel, UnlearnedComponentsPersistWithZeroVariance) {
   const auto s = TurningObstacle(60);
   GpDataset data;
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data,
-                                   nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data, nullptr));
   GpTransitionModel::Options options;
   options.learned_outputs = {0, 1, 3};  // the paper's [x, y, v]
   GpTransitionModel env(options);
@@ -340,14 +342,15 @@ TEST(GpTransitionModel, UnlearnedComponentsPersistWithZeroVariance) {
   EXPECT_EQ(m[kPhi], s[20](kPhi));
   EXPECT_EQ(v[kPhi], 0.0);
   EXPECT_GT(v[kX], 0.0);
-  for (int c = 0; c < 4; ++c) EXPECT_EQ(dm[kPhi * 4 + c], c == kPhi ? 1.0 : 0.0);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_EQ(dm[kPhi * 4 + c], c == kPhi ? 1.0 : 0.0);
 }
 
 TEST(GpTransitionModel, LearnsNextStatesDirectlyWhenAsked) {
   const auto s = TurningObstacle(60);
   GpDataset data;
-  ASSERT_TRUE(BuildObstacleDataset(s, ObstacleTarget::kNextState, 50, &data,
-                                   nullptr));
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kNextState, 50, &data, nullptr));
   GpTransitionModel::Options options;
   options.learn_increments = false;
   options.learned_outputs = {3};
@@ -366,6 +369,44 @@ TEST(GpTransitionModel, RejectsBadLearnedOutputs) {
   EXPECT_NE(env.options_error().find("learned_outputs[1] = 0"),
             std::string::npos)
       << env.options_error();
+}
+
+}  // namespace
+}  // namespace riskmpc
+
+namespace riskmpc {
+namespace {
+
+TEST(MeanVarianceModel, LetsJetCodeCallTheResidualGp) {
+  std::vector<EgoState> states;
+  std::vector<Input> inputs;
+  DriveTrajectory(60, 5, &states, &inputs);
+  GpDataset train;
+  ASSERT_TRUE(BuildResidualDataset(states, inputs, KinematicBicycleModel(), 50,
+                                   &train, nullptr));
+  GpResidualModel g;
+  ASSERT_TRUE(g.Fit(train, false, nullptr));
+  MeanVarianceModel mv(&g);
+  ASSERT_EQ(mv.NumOutputs(), 8);
+  ModelToFunctor<8, 6> functor(mv);
+  using JetT = ceres::Jet<double, 6>;
+  JetT xu[6], out[8];
+  double xd[6];
+  for (int i = 0; i < 6; ++i) {
+    xd[i] = train.inputs(20, i) + 0.01;
+    xu[i] = JetT(xd[i], i);
+  }
+  ASSERT_TRUE(functor(xu, out));
+  double mean[4], var[4], dm[24], dv[24];
+  ASSERT_TRUE(g.Predict(xd, mean, var, dm, dv));
+  for (int o = 0; o < 4; ++o) {
+    EXPECT_EQ(out[o].a, mean[o]);
+    EXPECT_EQ(out[4 + o].a, var[o]);
+    for (int c = 0; c < 6; ++c) {
+      EXPECT_NEAR(out[o].v[c], dm[o * 6 + c], 1e-15);
+      EXPECT_NEAR(out[4 + o].v[c], dv[o * 6 + c], 1e-15);
+    }
+  }
 }
 
 }  // namespace

@@ -52,7 +52,8 @@ inline std::vector<double> CentralDifference(
     xp[c] = x[c] - h;
     f(xp.data(), fm.data());
     xp[c] = x[c];
-    for (int r = 0; r < rows; ++r) jac[r * cols + c] = (fp[r] - fm[r]) / (2 * h);
+    for (int r = 0; r < rows; ++r)
+      jac[r * cols + c] = (fp[r] - fm[r]) / (2 * h);
   }
   return jac;
 }
@@ -69,7 +70,8 @@ inline void SmoothData(int m, int d, int p, unsigned seed, Matrix* x,
     for (int j = 0; j < d; ++j) (*x)(i, j) = u(rng);
     for (int o = 0; o < p; ++o) {
       double s = 0.3 * o;
-      for (int j = 0; j < d; ++j) s += std::sin((1.0 + 0.2 * o) * (*x)(i, j) + j);
+      for (int j = 0; j < d; ++j)
+        s += std::sin((1.0 + 0.2 * o) * (*x)(i, j) + j);
       (*y)(i, o) = s + noise(rng);
     }
   }

@@ -16,7 +16,8 @@
 //   gp.Slide(x_new, y_new, &report);        // drop the oldest, add one
 //
 // Kernel (in standardised units z):
-//   k(z, z') = sf2 exp(-0.5 sum_j (z_j - z'_j)^2 / l_j^2),  K = k(Z, Z) + sn2 I.
+//   k(z, z') = sf2 exp(-0.5 sum_j (z_j - z'_j)^2 / l_j^2),  K = k(Z, Z) + sn2
+//   I.
 #ifndef RISKMPC_LEARNING_GAUSSIAN_PROCESS_H_
 #define RISKMPC_LEARNING_GAUSSIAN_PROCESS_H_
 
@@ -153,8 +154,7 @@ class GaussianProcess {
   bool Validate(const Matrix& X, const Matrix& Y,
                 const std::vector<GpHyperparameters>& hyper,
                 std::string* error) const;
-  bool Factor(const std::vector<GpHyperparameters>& hyper,
-              GpFitReport* report);
+  bool Factor(const std::vector<GpHyperparameters>& hyper, GpFitReport* report);
 
   Options options_;
   int input_dim_ = 0;

@@ -64,8 +64,7 @@ class GpResidualModel final : public StochasticModel {
   int NumInputs() const override { return 6; }
   int NumOutputs() const override { return 4; }
   bool Predict(const double* xu, double* mean, double* variance,
-               double* mean_jacobian,
-               double* variance_jacobian) const override;
+               double* mean_jacobian, double* variance_jacobian) const override;
 
   bool fitted() const;
   const GaussianProcess& gp() const;

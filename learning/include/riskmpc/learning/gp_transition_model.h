@@ -67,8 +67,7 @@ class GpTransitionModel final : public StochasticModel {
   int NumInputs() const override { return 4; }
   int NumOutputs() const override { return 4; }
   bool Predict(const double* state, double* mean, double* variance,
-               double* mean_jacobian,
-               double* variance_jacobian) const override;
+               double* mean_jacobian, double* variance_jacobian) const override;
 
   bool fitted() const;
   const GaussianProcess& gp() const;

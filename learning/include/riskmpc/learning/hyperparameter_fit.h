@@ -58,8 +58,7 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
 // data, starting from its current ones (per output when not shared), and
 // refits it. On failure gp is unchanged.
 bool LearnHyperparameters(const HyperparameterFitOptions& options,
-                          GaussianProcess* gp,
-                          HyperparameterFitReport* report);
+                          GaussianProcess* gp, HyperparameterFitReport* report);
 
 }  // namespace riskmpc
 

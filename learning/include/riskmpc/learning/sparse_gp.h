@@ -29,9 +29,9 @@ namespace riskmpc {
 class SparseGp {
  public:
   struct Options {
-    int num_inducing = 50;  // m, used when Fit is not given Z
-    uint64_t seed = 0;      // for choosing the inducing subset
-    bool standardize_inputs = true;   // as GaussianProcess::Options
+    int num_inducing = 50;           // m, used when Fit is not given Z
+    uint64_t seed = 0;               // for choosing the inducing subset
+    bool standardize_inputs = true;  // as GaussianProcess::Options
     bool standardize_outputs = true;
     GpVariance variance = GpVariance::kWithNoise;
     // Added to the diagonal of Kuu, relative to sf2: inducing inputs close
