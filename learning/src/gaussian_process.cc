@@ -609,12 +609,29 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   if (!fitted() || X.cols() != input_dim_) return false;
   const int b = static_cast<int>(X.rows()), n = num_points_, d = input_dim_;
   if (!X.allFinite()) return false;
+  if (mean) mean->resize(b, output_dim_);
+  if (variance) variance->resize(b, output_dim_);
+  if (b < 4) {
+    // Too few inputs for blocked algebra to pay off.
+    double xr[64], m[64], v[64];
+    if (output_dim_ > 64 || d > 64) return false;
+    for (int r = 0; r < b; ++r) {
+      for (int j = 0; j < d; ++j) xr[j] = X(r, j);
+      if (!Predict(xr, mean ? m : nullptr, variance ? v : nullptr, nullptr,
+                   nullptr)) {
+        return false;
+      }
+      for (int o = 0; o < output_dim_; ++o) {
+        if (mean) (*mean)(r, o) = m[o];
+        if (variance) (*variance)(r, o) = v[o];
+      }
+    }
+    return true;
+  }
   Matrix z = X.transpose();
   for (int j = 0; j < d; ++j) {
     z.row(j) = ((z.row(j).array() - x_mean_(j)) / x_scale_(j)).matrix();
   }
-  if (mean) mean->resize(b, output_dim_);
-  if (variance) variance->resize(b, output_dim_);
   // Chunks of kChunk inputs: blocked triangular solves, with buffers small
   // enough to stay in cache.
   constexpr int kChunk = 32;

@@ -194,8 +194,11 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePrediction) {
   SmoothData(17, 6, 1, 6, &xq, &unused);
   GaussianProcess gp;
   ASSERT_TRUE(gp.Fit(x, y, {GpHyperparameters::Default(6)}, nullptr));
-  Matrix mean, var;
+  Matrix mean, var, mean2, var2;
   ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  ASSERT_TRUE(gp.PredictBatch(xq.topRows(2), &mean2, &var2));  // small path
+  EXPECT_TRUE(mean2.isApprox(mean.topRows(2), 1e-12));
+  EXPECT_TRUE(var2.isApprox(var.topRows(2), 1e-12));
   for (int q = 0; q < xq.rows(); ++q) {
     const Vector xi = xq.row(q).transpose();
     double m[4], v[4];
