@@ -14,6 +14,7 @@ using internal::Num;
 namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
+constexpr int kMaxInputDim = 64;  // stack buffers in Predict and Slide
 
 // Kernel matrix of points (d x n, divided by lengthscales) without noise.
 void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
@@ -144,6 +145,11 @@ bool GaussianProcess::Validate(const Matrix& X, const Matrix& Y,
     *error = "M = " + std::to_string(X.rows()) +
              " training points exceed Options.window_size = " +
              std::to_string(options_.window_size);
+    return false;
+  }
+  if (X.cols() > kMaxInputDim) {
+    *error = "input dimension d = " + std::to_string(X.cols()) +
+             " exceeds the supported " + std::to_string(kMaxInputDim);
     return false;
   }
   if (!internal::AllFinite(X, "X", error)) return false;
@@ -437,9 +443,9 @@ bool GaussianProcess::Slide(const double* x, const double* y,
     }
     n = m;
   }
-  Vector z =
-      ((Eigen::Map<const Vector>(x, d) - x_mean_).array() / x_scale_.array())
-          .matrix();
+  double zbuf[kMaxInputDim];
+  for (int j = 0; j < d; ++j) zbuf[j] = (x[j] - x_mean_(j)) / x_scale_(j);
+  Eigen::Map<const Vector> z(zbuf, d);
   z_.col(n) = z;
   for (int o = 0; o < p; ++o) t_(n, o) = (y[o] - y_mean_(o)) / y_scale_(o);
   bool added = true;
@@ -537,9 +543,7 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                               double* variance_jacobian) const {
   if (!fitted()) return false;
   const int d = input_dim_, n = num_points_;
-  constexpr int kMaxDim = 64;
-  if (d > kMaxDim) return false;
-  double z[kMaxDim], q[kMaxDim], g[kMaxDim];
+  double z[kMaxInputDim], q[kMaxInputDim], g[kMaxInputDim];
   for (int j = 0; j < d; ++j) {
     if (!std::isfinite(x[j])) return false;
     z[j] = (x[j] - x_mean_(j)) / x_scale_(j);

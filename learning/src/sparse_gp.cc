@@ -80,6 +80,10 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   const int n = static_cast<int>(X.rows()), d = static_cast<int>(X.cols());
   const int p = static_cast<int>(Y.cols()), m = static_cast<int>(Z.rows());
   if (!hyper.IsValid(d, &error)) return fail(error);
+  if (d > 64) {
+    return fail("input dimension d = " + std::to_string(d) +
+                " exceeds the supported 64");
+  }
 
   Vector xm = Vector::Zero(d), xs = Vector::Ones(d);
   Vector ym = Vector::Zero(p), ys = Vector::Ones(p);
