@@ -181,17 +181,36 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
   }
   const Matrix z = gp->StandardizedInputs();
   const Matrix y = gp->StandardizedTargets();
-  std::vector<GpHyperparameters> learned;
+  // Constant outputs (e.g. a residual component the nominal model gets
+  // exactly right) have no likelihood maximum: they keep their
+  // hyperparameters and are left out of a shared objective.
+  std::vector<int> varying;
+  std::string skipped;
+  for (int o = 0; o < y.cols(); ++o) {
+    const double range = y.col(o).maxCoeff() - y.col(o).minCoeff();
+    if (range > 1e-12 * std::max(1.0, y.col(o).cwiseAbs().maxCoeff())) {
+      varying.push_back(o);
+    } else {
+      skipped += (skipped.empty() ? "" : ", ") + std::to_string(o);
+    }
+  }
+  if (varying.empty()) {
+    report->message = "every target column is constant: nothing to learn";
+    return false;
+  }
+  std::vector<GpHyperparameters> learned = gp->hyperparameters();
   if (gp->options().share_hyperparameters) {
+    Matrix yv(y.rows(), varying.size());
+    for (size_t a = 0; a < varying.size(); ++a) yv.col(a) = y.col(varying[a]);
     GpHyperparameters h;
-    if (!LearnHyperparameters(z, y, gp->hyperparameters()[0], options, &h,
+    if (!LearnHyperparameters(z, yv, gp->hyperparameters()[0], options, &h,
                               report)) {
       return false;
     }
-    learned.push_back(h);
+    learned.assign(1, h);
   } else {
     HyperparameterFitReport total;
-    for (int o = 0; o < gp->NumOutputs(); ++o) {
+    for (int o : varying) {
       GpHyperparameters h;
       HyperparameterFitReport r;
       if (!LearnHyperparameters(z, y.col(o), gp->hyperparameters()[o], options,
@@ -200,7 +219,7 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
         report->message = "output " + std::to_string(o) + ": " + r.message;
         return false;
       }
-      learned.push_back(h);
+      learned[o] = h;
       total.initial_log_marginal_likelihood +=
           r.initial_log_marginal_likelihood;
       total.log_marginal_likelihood += r.log_marginal_likelihood;
@@ -208,6 +227,11 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
       total.num_failed_starts += r.num_failed_starts;
     }
     *report = total;
+  }
+  if (!skipped.empty()) {
+    report->message = "constant output(s) " + skipped +
+                      " kept their hyperparameters and are not in "
+                      "log_marginal_likelihood";
   }
   GpFitReport fit;
   if (!gp->Refit(learned, &fit)) {

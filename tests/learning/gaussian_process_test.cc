@@ -526,6 +526,40 @@ TEST(LearnHyperparameters, RejectsConstantTargets) {
   EXPECT_NE(report.message.find("constant"), std::string::npos);
 }
 
+TEST(LearnHyperparameters, SkipsConstantOutputsOfAFittedGp) {
+  Matrix x, y;
+  SmoothData(30, 2, 2, 14, &x, &y);
+  y.col(0).setZero();  // e.g. a residual the nominal model gets right
+  for (bool shared : {true, false}) {
+    SCOPED_TRACE(shared ? "shared" : "per-output");
+    GaussianProcess::Options options;
+    options.share_hyperparameters = shared;
+    GaussianProcess gp(options);
+    std::vector<GpHyperparameters> start(shared ? 1 : 2,
+                                         GpHyperparameters::Default(2));
+    ASSERT_TRUE(gp.Fit(x, y, start, nullptr));
+    HyperparameterFitOptions fit;
+    fit.num_restarts = 1;
+    HyperparameterFitReport report;
+    ASSERT_TRUE(LearnHyperparameters(fit, &gp, &report)) << report.message;
+    EXPECT_NE(report.message.find("constant output(s) 0"), std::string::npos)
+        << report.message;
+    // The varying output was learned: its likelihood is that of a direct fit.
+    GpHyperparameters direct;
+    ASSERT_TRUE(LearnHyperparameters(
+        gp.StandardizedInputs(), gp.StandardizedTargets().col(1),
+        GpHyperparameters::Default(2), fit, &direct, nullptr));
+    double lml_direct, lml_model;
+    ASSERT_TRUE(GpLogMarginalLikelihood(gp.StandardizedInputs(),
+                                        gp.StandardizedTargets().col(1), direct,
+                                        &lml_direct, nullptr, nullptr));
+    ASSERT_TRUE(GpLogMarginalLikelihood(
+        gp.StandardizedInputs(), gp.StandardizedTargets().col(1),
+        gp.hyperparameters()[1], &lml_model, nullptr, nullptr));
+    EXPECT_NEAR(lml_model, lml_direct, 1e-6);
+  }
+}
+
 TEST(LearnHyperparameters, LearnsOneSetPerOutputWhenNotShared) {
   Matrix x, y;
   SmoothData(30, 2, 2, 13, &x, &y);

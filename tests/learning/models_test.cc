@@ -411,3 +411,67 @@ TEST(MeanVarianceModel, LetsJetCodeCallTheResidualGp) {
 
 }  // namespace
 }  // namespace riskmpc
+
+namespace riskmpc {
+namespace {
+
+TEST(GpTransitionModel, PushSlidesTheWindowOfLearnedTargets) {
+  const auto s = TurningObstacle(80);
+  GpDataset all;
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 0, &all, nullptr));
+  GpTransitionModel::Options options;
+  options.learned_outputs = {0, 1, 3};
+  GpTransitionModel env(options);
+  ASSERT_TRUE(
+      env.Fit(GpDataset{all.inputs.topRows(50), all.targets.topRows(50)}, false,
+              nullptr));
+  for (int r = 50; r < all.size(); ++r) {
+    const Vector xi = all.inputs.row(r).transpose();
+    const Vector inc = all.targets.row(r).transpose();
+    GpFitReport report;
+    ASSERT_TRUE(env.Push(xi.data(), inc.data(), &report)) << report.message;
+  }
+  EXPECT_EQ(env.gp().NumPoints(), 50);
+  const Matrix targets = env.gp().Targets();
+  EXPECT_NEAR(targets(49, 0), all.targets(all.size() - 1, kX), 1e-12);
+  EXPECT_NEAR(targets(49, 2), all.targets(all.size() - 1, kV), 1e-12);
+}
+
+TEST(GpResidualModel, ReportsBadDataInsteadOfCrashing) {
+  GpResidualModel g;
+  GpFitReport report;
+  EXPECT_FALSE(
+      g.Fit(GpDataset{Matrix::Zero(1, 6), Matrix::Zero(1, 4)}, true, &report));
+  EXPECT_NE(report.message.find("M = 1"), std::string::npos) << report.message;
+  Matrix x = Matrix::Random(10, 6), y = Matrix::Random(10, 4);
+  y(3, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(g.Fit(GpDataset{x, y}, true, &report));
+  EXPECT_NE(report.message.find("Y(3, 2)"), std::string::npos)
+      << report.message;
+  EXPECT_FALSE(g.Fit(GpDataset{x, y.leftCols(3)}, true, &report));
+  EXPECT_NE(report.message.find("and 3"), std::string::npos) << report.message;
+  EXPECT_FALSE(g.fitted());
+}
+
+TEST(GpResidualModel, LearningRaisesTheLikelihoodOverTheDefaults) {
+  std::vector<EgoState> states;
+  std::vector<Input> inputs;
+  DriveTrajectory(60, 6, &states, &inputs);
+  GpDataset train;
+  ASSERT_TRUE(BuildResidualDataset(states, inputs, KinematicBicycleModel(), 50,
+                                   &train, nullptr));
+  GpResidualModel fixed, learned;
+  GpFitReport fixed_report, learned_report;
+  ASSERT_TRUE(fixed.Fit(train, false, &fixed_report));
+  ASSERT_TRUE(learned.Fit(train, true, &learned_report))
+      << learned_report.message;
+  EXPECT_GT(learned_report.total_log_marginal_likelihood,
+            fixed_report.total_log_marginal_likelihood)
+      << learned_report.message;
+  EXPECT_NEAR(learned_report.total_log_marginal_likelihood,
+              learned.gp().LogMarginalLikelihood(), 1e-9);
+}
+
+}  // namespace
+}  // namespace riskmpc

@@ -56,7 +56,9 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
 
 // Learns the hyperparameters of a fitted GP from its own (standardised)
 // data, starting from its current ones (per output when not shared), and
-// refits it. On failure gp is unchanged.
+// refits it. Constant outputs keep their hyperparameters (and are left out of
+// a shared objective); report->message lists them. Fails when every output is
+// constant. On failure gp is unchanged.
 bool LearnHyperparameters(const HyperparameterFitOptions& options,
                           GaussianProcess* gp, HyperparameterFitReport* report);
 
