@@ -398,7 +398,14 @@ bool GaussianProcess::Slide(const double* x, const double* y,
                             GpFitReport* report) {
   GpFitReport local;
   if (report == nullptr) report = &local;
-  *report = GpFitReport();
+  // Keeps the vectors' capacity, so a reused report does not allocate.
+  report->success = false;
+  report->message.clear();
+  report->warnings.clear();
+  report->jitter = 0.0;
+  report->num_duplicate_inputs = 0;
+  report->log_marginal_likelihood.clear();
+  report->total_log_marginal_likelihood = 0.0;
   if (!fitted()) {
     report->message = "Slide called before a successful Fit";
     return false;

@@ -1,0 +1,93 @@
+// Predict must not allocate (it runs thousands of times per control step).
+// Heap use is counted through operator new (replaced below) and malloc
+// (wrapped at link time, see CMakeLists.txt), which Eigen uses directly.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "riskmpc/learning/gaussian_process.h"
+#include "riskmpc/learning/gp_residual_model.h"
+#include "riskmpc/learning/gp_transition_model.h"
+#include "riskmpc/learning/sparse_gp.h"
+#include "test_util.h"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+extern "C" void* __real_malloc(size_t size);
+extern "C" void* __wrap_malloc(size_t size) {
+  if (g_counting) ++g_allocations;
+  return __real_malloc(size);
+}
+void* operator new(size_t size) {
+  if (g_counting) ++g_allocations;
+  void* p = std::malloc(size == 0 ? 1 : size);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
+
+namespace riskmpc {
+namespace {
+
+using testing::SmoothData;
+
+// Counts heap allocations made by f.
+template <typename F>
+long Allocations(F f) {
+  g_allocations = 0;
+  g_counting = true;
+  f();
+  g_counting = false;
+  return g_allocations;
+}
+
+TEST(GaussianProcess, PredictAndSlideDoNotAllocate) {
+  Matrix x, y;
+  SmoothData(80, 6, 4, 51, &x, &y);
+  GaussianProcess::Options options;
+  options.window_size = 50;
+  options.share_hyperparameters = false;
+  GaussianProcess gp(options);
+  ASSERT_TRUE(gp.Fit(x.topRows(50), y.topRows(50),
+                     std::vector<GpHyperparameters>(
+                         4, GpHyperparameters::Default(6)),
+                     nullptr));
+  const Matrix xt = x.transpose(), yt = y.transpose();
+  double m[4], v[4], dm[24], dv[24];
+  EXPECT_EQ(Allocations([&] { gp.Predict(xt.col(60).data(), m, v, dm, dv); }),
+            0);
+  // The canary: the counter does see Eigen's allocations.
+  EXPECT_GT(Allocations([&] { Matrix big = Matrix::Zero(20, 20); }), 0);
+  GpFitReport report;
+  report.log_marginal_likelihood.reserve(4);
+  EXPECT_EQ(Allocations([&] {
+              ASSERT_TRUE(
+                  gp.Slide(xt.col(60).data(), yt.col(60).data(), &report));
+            }),
+            0);
+}
+
+TEST(GpResidualModel, PredictDoesNotAllocate) {
+  Matrix x, y;
+  SmoothData(50, 6, 4, 52, &x, &y);
+  GpResidualModel model;
+  ASSERT_TRUE(model.Fit(GpDataset{x, y}, false, nullptr));
+  GpTransitionModel env;
+  ASSERT_TRUE(env.Fit(GpDataset{x.leftCols(4), y}, false, nullptr));
+  SparseGp sparse;
+  ASSERT_TRUE(sparse.Fit(x, y, GpHyperparameters::Default(6), nullptr));
+  const double q[6] = {0.1, -0.2, 0.3, 0.4, -0.5, 0.6};
+  double m[4], v[4], dm[24], dv[24];
+  EXPECT_EQ(Allocations([&] { model.Predict(q, m, v, dm, dv); }), 0);
+  EXPECT_EQ(Allocations([&] { env.Predict(q, m, v, dm, dv); }), 0);
+  EXPECT_EQ(Allocations([&] { sparse.Predict(q, m, v, dm, dv); }), 0);
+}
+
+}  // namespace
+}  // namespace riskmpc
