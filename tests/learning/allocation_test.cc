@@ -23,6 +23,9 @@ extern "C" void* __wrap_malloc(size_t size) {
   if (g_counting) ++g_allocations;
   return __real_malloc(size);
 }
+// The replacement pair is malloc/free by design.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(size_t size) {
   if (g_counting) ++g_allocations;
   void* p = std::malloc(size == 0 ? 1 : size);
@@ -31,6 +34,7 @@ void* operator new(size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace riskmpc {
 namespace {
@@ -54,10 +58,10 @@ TEST(GaussianProcess, PredictAndSlideDoNotAllocate) {
   options.window_size = 50;
   options.share_hyperparameters = false;
   GaussianProcess gp(options);
-  ASSERT_TRUE(gp.Fit(x.topRows(50), y.topRows(50),
-                     std::vector<GpHyperparameters>(
-                         4, GpHyperparameters::Default(6)),
-                     nullptr));
+  ASSERT_TRUE(
+      gp.Fit(x.topRows(50), y.topRows(50),
+             std::vector<GpHyperparameters>(4, GpHyperparameters::Default(6)),
+             nullptr));
   const Matrix xt = x.transpose(), yt = y.transpose();
   double m[4], v[4], dm[24], dv[24];
   EXPECT_EQ(Allocations([&] { gp.Predict(xt.col(60).data(), m, v, dm, dv); }),
@@ -66,11 +70,11 @@ TEST(GaussianProcess, PredictAndSlideDoNotAllocate) {
   EXPECT_GT(Allocations([&] { Matrix big = Matrix::Zero(20, 20); }), 0);
   GpFitReport report;
   report.log_marginal_likelihood.reserve(4);
-  EXPECT_EQ(Allocations([&] {
-              ASSERT_TRUE(
-                  gp.Slide(xt.col(60).data(), yt.col(60).data(), &report));
-            }),
-            0);
+  EXPECT_EQ(
+      Allocations([&] {
+        ASSERT_TRUE(gp.Slide(xt.col(60).data(), yt.col(60).data(), &report));
+      }),
+      0);
 }
 
 TEST(GpResidualModel, PredictDoesNotAllocate) {
