@@ -14,6 +14,7 @@ using internal::Num;
 namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
+constexpr int kMaxInputDim = 64;  // stack buffers in Predict and Slide
 
 // Kernel matrix of points (d x n, divided by lengthscales) without noise.
 void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
@@ -21,7 +22,8 @@ void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
   for (int b = 0; b < n; ++b) {
     (*k)(b, b) = sf2;
     for (int a = b + 1; a < n; ++a) {
-      const double v = sf2 * std::exp(-0.5 * (p.col(a) - p.col(b)).squaredNorm());
+      const double v =
+          sf2 * std::exp(-0.5 * (p.col(a) - p.col(b)).squaredNorm());
       (*k)(a, b) = v;
       (*k)(b, a) = v;
     }
@@ -104,8 +106,7 @@ bool GaussianProcess::Options::IsValid(std::string* error) const {
     return fail("initial_jitter must be > 0, got " + Num(initial_jitter));
   }
   if (!(max_jitter >= initial_jitter) || !std::isfinite(max_jitter)) {
-    return fail("max_jitter must be >= initial_jitter, got " +
-                Num(max_jitter));
+    return fail("max_jitter must be >= initial_jitter, got " + Num(max_jitter));
   }
   if (window_size < 0 || window_size == 1) {
     return fail("window_size must be 0 or >= 2, got " +
@@ -144,6 +145,11 @@ bool GaussianProcess::Validate(const Matrix& X, const Matrix& Y,
     *error = "M = " + std::to_string(X.rows()) +
              " training points exceed Options.window_size = " +
              std::to_string(options_.window_size);
+    return false;
+  }
+  if (X.cols() > kMaxInputDim) {
+    *error = "input dimension d = " + std::to_string(X.cols()) +
+             " exceeds the supported " + std::to_string(kMaxInputDim);
     return false;
   }
   if (!internal::AllFinite(X, "X", error)) return false;
@@ -253,7 +259,8 @@ bool GaussianProcess::Fit(const Matrix& X, const Matrix& Y,
   next.z_.resize(d, next.capacity_);
   next.t_.resize(next.capacity_, p);
   for (int i = 0; i < n; ++i) {
-    next.z_.col(i) = ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
+    next.z_.col(i) =
+        ((X.row(i).transpose() - xm).array() / xs.array()).matrix();
     next.t_.row(i) =
         ((Y.row(i).transpose() - ym).array() / ys.array()).transpose();
   }
@@ -312,9 +319,8 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     }
     block.hyper = hyper_[block.outputs[0]];
     const Vector& l = block.hyper.lengthscales;
-    block.inv_lengthscales =
-        l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
-                      : Vector((1.0 / l.array()).matrix());
+    block.inv_lengthscales = l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
+                                           : Vector((1.0 / l.array()).matrix());
     block.points = Matrix::Zero(d, capacity_);
     for (int i = 0; i < n; ++i) {
       block.points.col(i) =
@@ -344,15 +350,15 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
       if (llt.info() == Eigen::Success && (kl.diagonal().array() > 0.0).all()) {
         break;
       }
-      jitter = jitter == 0.0 ? options_.initial_jitter * mean_diag
-                             : 10.0 * jitter;
+      jitter =
+          jitter == 0.0 ? options_.initial_jitter * mean_diag : 10.0 * jitter;
       if (jitter > options_.max_jitter * mean_diag) {
-        report->message =
-            "kernel matrix of output " + std::to_string(block.outputs[0]) +
-            " is not positive definite even with jitter " +
-            Num(options_.max_jitter) +
-            " * mean(diag K) (Options.max_jitter); try a larger "
-            "noise_variance or shorter lengthscales";
+        report->message = "kernel matrix of output " +
+                          std::to_string(block.outputs[0]) +
+                          " is not positive definite even with jitter " +
+                          Num(options_.max_jitter) +
+                          " * mean(diag K) (Options.max_jitter); try a larger "
+                          "noise_variance or shorter lengthscales";
         return false;
       }
     }
@@ -386,7 +392,8 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
   }
   report->success = true;
   std::string joined;
-  for (const auto& w : report->warnings) joined += (joined.empty() ? "" : "; ") + w;
+  for (const auto& w : report->warnings)
+    joined += (joined.empty() ? "" : "; ") + w;
   report->message = joined;
   return true;
 }
@@ -395,7 +402,14 @@ bool GaussianProcess::Slide(const double* x, const double* y,
                             GpFitReport* report) {
   GpFitReport local;
   if (report == nullptr) report = &local;
-  *report = GpFitReport();
+  // Keeps the vectors' capacity, so a reused report does not allocate.
+  report->success = false;
+  report->message.clear();
+  report->warnings.clear();
+  report->jitter = 0.0;
+  report->num_duplicate_inputs = 0;
+  report->log_marginal_likelihood.clear();
+  report->total_log_marginal_likelihood = 0.0;
   if (!fitted()) {
     report->message = "Slide called before a successful Fit";
     return false;
@@ -440,21 +454,21 @@ bool GaussianProcess::Slide(const double* x, const double* y,
     }
     n = m;
   }
-  Vector z = ((Eigen::Map<const Vector>(x, d) - x_mean_).array() /
-              x_scale_.array())
-                 .matrix();
+  double zbuf[kMaxInputDim];
+  for (int j = 0; j < d; ++j) zbuf[j] = (x[j] - x_mean_(j)) / x_scale_(j);
+  Eigen::Map<const Vector> z(zbuf, d);
   z_.col(n) = z;
   for (int o = 0; o < p; ++o) t_(n, o) = (y[o] - y_mean_(o)) / y_scale_(o);
   bool added = true;
   for (Block& block : blocks_) {
-    block.points.col(n) =
-        (z.array() * block.inv_lengthscales.array()).matrix();
+    block.points.col(n) = (z.array() * block.inv_lengthscales.array()).matrix();
     internal::Scratch scratch(n, 1);
     double* kv = scratch.vec(0);
     internal::RbfVector(block.points.col(n).data(), block.points, n,
                         block.hyper.signal_variance, kv);
     Eigen::Map<Vector> c(kv, n);
-    block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
+    block.factor.topLeftCorner(n, n)
+        .triangularView<Eigen::Lower>()
         .solveInPlace(c);
     const double pivot2 = block.hyper.signal_variance +
                           block.hyper.noise_variance + block.jitter -
@@ -464,7 +478,9 @@ bool GaussianProcess::Slide(const double* x, const double* y,
       // new point up everywhere (the oldest stays dropped).
       report->message =
           "the new point makes the kernel matrix numerically singular "
-          "(pivot " + Num(pivot2) + "); it was not added; refit with more "
+          "(pivot " +
+          Num(pivot2) +
+          "); it was not added; refit with more "
           "jitter or noise";
       added = false;
       break;
@@ -524,9 +540,10 @@ double GaussianProcess::LogMarginalLikelihood() const {
   const int n = num_points_;
   for (const Block& block : blocks_) {
     for (size_t c = 0; c < block.outputs.size(); ++c) {
-      total += -0.5 * t_.col(block.outputs[c]).head(n).dot(
-                          block.alpha.col(c).head(n)) -
-               0.5 * block.log_det - 0.5 * n * kLog2Pi;
+      total +=
+          -0.5 *
+              t_.col(block.outputs[c]).head(n).dot(block.alpha.col(c).head(n)) -
+          0.5 * block.log_det - 0.5 * n * kLog2Pi;
     }
   }
   return total;
@@ -537,9 +554,7 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                               double* variance_jacobian) const {
   if (!fitted()) return false;
   const int d = input_dim_, n = num_points_;
-  constexpr int kMaxDim = 64;
-  if (d > kMaxDim) return false;
-  double z[kMaxDim], q[kMaxDim], g[kMaxDim];
+  double z[kMaxInputDim], q[kMaxInputDim], g[kMaxInputDim];
   for (int j = 0; j < d; ++j) {
     if (!std::isfinite(x[j])) return false;
     z[j] = (x[j] - x_mean_(j)) / x_scale_(j);
@@ -582,7 +597,8 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                                      : 0.0);
     if (!std::isfinite(var)) return false;
     if (variance_jacobian != nullptr) {
-      block.factor.topLeftCorner(n, n).transpose()
+      block.factor.topLeftCorner(n, n)
+          .transpose()
           .triangularView<Eigen::Upper>()
           .solveInPlace(vv);  // w = K^-1 k*
       for (int i = 0; i < n; ++i) c[i] = k[i] * v[i];
@@ -608,38 +624,65 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   if (!fitted() || X.cols() != input_dim_) return false;
   const int b = static_cast<int>(X.rows()), n = num_points_, d = input_dim_;
   if (!X.allFinite()) return false;
+  if (mean) mean->resize(b, output_dim_);
+  if (variance) variance->resize(b, output_dim_);
+  if (b < 4) {
+    // Too few inputs for blocked algebra to pay off.
+    double xr[64], m[64], v[64];
+    if (output_dim_ > 64 || d > 64) return false;
+    for (int r = 0; r < b; ++r) {
+      for (int j = 0; j < d; ++j) xr[j] = X(r, j);
+      if (!Predict(xr, mean ? m : nullptr, variance ? v : nullptr, nullptr,
+                   nullptr)) {
+        return false;
+      }
+      for (int o = 0; o < output_dim_; ++o) {
+        if (mean) (*mean)(r, o) = m[o];
+        if (variance) (*variance)(r, o) = v[o];
+      }
+    }
+    return true;
+  }
   Matrix z = X.transpose();
   for (int j = 0; j < d; ++j) {
     z.row(j) = ((z.row(j).array() - x_mean_(j)) / x_scale_(j)).matrix();
   }
-  if (mean) mean->resize(b, output_dim_);
-  if (variance) variance->resize(b, output_dim_);
-  Matrix ks(n, b), q(d, b);
+  // Chunks of kChunk inputs: blocked triangular solves, with buffers small
+  // enough to stay in cache.
+  constexpr int kChunk = 32;
+  Matrix ks(n, kChunk), q(d, kChunk), m;
   for (const Block& block : blocks_) {
-    q = block.inv_lengthscales.asDiagonal() * z;
     const double sf2 = block.hyper.signal_variance;
-    for (int c = 0; c < b; ++c) {
-      internal::RbfVector(q.col(c).data(), block.points, n, sf2,
-                          ks.col(c).data());
-    }
     const int num_out = static_cast<int>(block.outputs.size());
-    if (mean) {
-      const Matrix m = ks.transpose() * block.alpha.topRows(n);
-      for (int a = 0; a < num_out; ++a) {
-        const int o = block.outputs[a];
-        mean->col(o) = (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
+    for (int start = 0; start < b; start += kChunk) {
+      const int len = std::min(kChunk, b - start);
+      q.leftCols(len) =
+          block.inv_lengthscales.asDiagonal() * z.middleCols(start, len);
+      for (int c = 0; c < len; ++c) {
+        internal::RbfVector(q.col(c).data(), block.points, n, sf2,
+                            ks.col(c).data());
       }
-    }
-    if (variance) {
-      block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>()
-          .solveInPlace(ks);
-      Vector var = (sf2 - ks.colwise().squaredNorm().array()).max(0.0);
-      if (options_.variance == GpVariance::kWithNoise) {
-        var.array() += block.hyper.noise_variance;
+      auto kc = ks.leftCols(len);
+      if (mean) {
+        m.noalias() = kc.transpose() * block.alpha.topRows(n);
+        for (int a = 0; a < num_out; ++a) {
+          const int o = block.outputs[a];
+          mean->col(o).segment(start, len) =
+              (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+        }
       }
-      for (int a = 0; a < num_out; ++a) {
-        const int o = block.outputs[a];
-        variance->col(o) = var * (y_scale_(o) * y_scale_(o));
+      if (variance) {
+        l.solveInPlace(kc);
+        Vector var = (sf2 - kc.colwise().squaredNorm().array()).max(0.0);
+        if (options_.variance == GpVariance::kWithNoise) {
+          var.array() += block.hyper.noise_variance;
+        }
+        for (int a = 0; a < num_out; ++a) {
+          const int o = block.outputs[a];
+          variance->col(o).segment(start, len) =
+              var * (y_scale_(o) * y_scale_(o));
+        }
       }
     }
   }

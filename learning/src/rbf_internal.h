@@ -35,8 +35,8 @@ class Scratch {
 
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (d x n) and q already divided by
 // the lengthscales.
-inline void RbfVector(const double* q, const Matrix& points, int n,
-                      double sf2, double* k) {
+inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
+                      double* k) {
   const int d = static_cast<int>(points.rows());
   const double* p = points.data();
   for (int i = 0; i < n; ++i, p += d) {
@@ -45,10 +45,12 @@ inline void RbfVector(const double* q, const Matrix& points, int n,
       const double t = q[j] - p[j];
       r2 += t * t;
     }
-    // exp underflows below -708; libm's slow path for that costs more than
-    // the whole kernel sum, and the value is zero to double precision.
-    k[i] = r2 > 1400.0 ? 0.0 : sf2 * std::exp(-0.5 * r2);
+    k[i] = -0.5 * r2;
   }
+  // Eigen's vectorised exp: several times faster than n calls to std::exp,
+  // and the exponentials dominate prediction at small M.
+  Eigen::Map<Eigen::ArrayXd> kv(k, n);
+  kv = sf2 * kv.exp();
 }
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ji - q_j sum c.

@@ -113,7 +113,8 @@ TEST(GpLogMarginalLikelihood, SumsIndependentOutputs) {
   double both, first, second;
   Vector g_both, g_first, g_second;
   ASSERT_TRUE(GpLogMarginalLikelihood(x, y, h, &both, &g_both, nullptr));
-  ASSERT_TRUE(GpLogMarginalLikelihood(x, y.col(0), h, &first, &g_first, nullptr));
+  ASSERT_TRUE(
+      GpLogMarginalLikelihood(x, y.col(0), h, &first, &g_first, nullptr));
   ASSERT_TRUE(
       GpLogMarginalLikelihood(x, y.col(1), h, &second, &g_second, nullptr));
   EXPECT_NEAR(both, first + second, 1e-9);
@@ -156,8 +157,10 @@ TEST(GaussianProcess, JacobiansMatchCentralDifferences) {
           },
           xq, 3, 4);
       for (int i = 0; i < 12; ++i) {
-        EXPECT_NEAR(dmean[i], fd_mean[i], 1e-6 * std::max(1.0, std::abs(fd_mean[i])));
-        EXPECT_NEAR(dvar[i], fd_var[i], 1e-6 * std::max(1.0, std::abs(fd_var[i])));
+        EXPECT_NEAR(dmean[i], fd_mean[i],
+                    1e-6 * std::max(1.0, std::abs(fd_mean[i])));
+        EXPECT_NEAR(dvar[i], fd_var[i],
+                    1e-6 * std::max(1.0, std::abs(fd_var[i])));
       }
       // The Jacobian is not trivially zero.
       EXPECT_GT(Eigen::Map<Vector>(dvar, 12).norm(), 1e-3);
@@ -191,8 +194,11 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePrediction) {
   SmoothData(17, 6, 1, 6, &xq, &unused);
   GaussianProcess gp;
   ASSERT_TRUE(gp.Fit(x, y, {GpHyperparameters::Default(6)}, nullptr));
-  Matrix mean, var;
+  Matrix mean, var, mean2, var2;
   ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  ASSERT_TRUE(gp.PredictBatch(xq.topRows(2), &mean2, &var2));  // small path
+  EXPECT_TRUE(mean2.isApprox(mean.topRows(2), 1e-12));
+  EXPECT_TRUE(var2.isApprox(var.topRows(2), 1e-12));
   for (int q = 0; q < xq.rows(); ++q) {
     const Vector xi = xq.row(q).transpose();
     double m[4], v[4];
@@ -270,8 +276,8 @@ TEST(GaussianProcess, RejectsMismatchedDimensions) {
   SmoothData(10, 3, 1, 1, &x, &y);
   GaussianProcess gp;
   GpFitReport report;
-  EXPECT_FALSE(gp.Fit(x, y.topRows(9), {GpHyperparameters::Default(3)},
-                      &report));
+  EXPECT_FALSE(
+      gp.Fit(x, y.topRows(9), {GpHyperparameters::Default(3)}, &report));
   EXPECT_NE(report.message.find("9"), std::string::npos) << report.message;
   EXPECT_FALSE(gp.Fit(x, y, {GpHyperparameters::Default(4)}, &report));
   EXPECT_NE(report.message.find("lengthscales"), std::string::npos)
@@ -429,7 +435,8 @@ TEST(GaussianProcess, SlideEqualsAFullRefitOfTheWindow) {
       Vector zq(6);
       for (int j = 0; j < 6; ++j) {
         const double mu = stats_x.col(j).mean();
-        const double sd = std::sqrt((stats_x.col(j).array() - mu).square().mean());
+        const double sd =
+            std::sqrt((stats_x.col(j).array() - mu).square().mean());
         zq(j) = (xq(j) - mu) / sd;
       }
       double m2[4], v2[4];
@@ -438,7 +445,8 @@ TEST(GaussianProcess, SlideEqualsAFullRefitOfTheWindow) {
         const double mu = y.col(o).head(30).mean();
         const double sd =
             std::sqrt((y.col(o).head(30).array() - mu).square().mean());
-        EXPECT_NEAR(m1[o], mu + sd * m2[o], 1e-10 * std::max(1.0, std::abs(m1[o])));
+        EXPECT_NEAR(m1[o], mu + sd * m2[o],
+                    1e-10 * std::max(1.0, std::abs(m1[o])));
         EXPECT_NEAR(v1[o], sd * sd * v2[o], 1e-10 * std::max(1.0, v1[o]));
       }
     }
@@ -473,7 +481,8 @@ TEST(LearnHyperparameters, ReachesScikitLearnsOptimum) {
     ASSERT_TRUE(LearnHyperparameters(options, &gp, &report)) << report.message;
     const double sklearn_lml = ref["optimized"][o]["lml"];
     EXPECT_GE(report.log_marginal_likelihood, sklearn_lml - 1e-3);
-    EXPECT_NEAR(gp.LogMarginalLikelihood(), report.log_marginal_likelihood, 1e-8);
+    EXPECT_NEAR(gp.LogMarginalLikelihood(), report.log_marginal_likelihood,
+                1e-8);
     EXPECT_GT(report.log_marginal_likelihood,
               report.initial_log_marginal_likelihood);
   }
@@ -485,10 +494,10 @@ TEST(LearnHyperparameters, IsReproducibleForAFixedSeed) {
   HyperparameterFitOptions options;
   options.num_restarts = 2;
   GpHyperparameters a, b;
-  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3),
-                                   options, &a, nullptr));
-  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3),
-                                   options, &b, nullptr));
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), options,
+                                   &a, nullptr));
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), options,
+                                   &b, nullptr));
   EXPECT_EQ(a.ToLog(), b.ToLog());
 }
 
@@ -517,6 +526,40 @@ TEST(LearnHyperparameters, RejectsConstantTargets) {
   EXPECT_NE(report.message.find("constant"), std::string::npos);
 }
 
+TEST(LearnHyperparameters, SkipsConstantOutputsOfAFittedGp) {
+  Matrix x, y;
+  SmoothData(30, 2, 2, 14, &x, &y);
+  y.col(0).setZero();  // e.g. a residual the nominal model gets right
+  for (bool shared : {true, false}) {
+    SCOPED_TRACE(shared ? "shared" : "per-output");
+    GaussianProcess::Options options;
+    options.share_hyperparameters = shared;
+    GaussianProcess gp(options);
+    std::vector<GpHyperparameters> start(shared ? 1 : 2,
+                                         GpHyperparameters::Default(2));
+    ASSERT_TRUE(gp.Fit(x, y, start, nullptr));
+    HyperparameterFitOptions fit;
+    fit.num_restarts = 1;
+    HyperparameterFitReport report;
+    ASSERT_TRUE(LearnHyperparameters(fit, &gp, &report)) << report.message;
+    EXPECT_NE(report.message.find("constant output(s) 0"), std::string::npos)
+        << report.message;
+    // The varying output was learned: its likelihood is that of a direct fit.
+    GpHyperparameters direct;
+    ASSERT_TRUE(LearnHyperparameters(
+        gp.StandardizedInputs(), gp.StandardizedTargets().col(1),
+        GpHyperparameters::Default(2), fit, &direct, nullptr));
+    double lml_direct, lml_model;
+    ASSERT_TRUE(GpLogMarginalLikelihood(gp.StandardizedInputs(),
+                                        gp.StandardizedTargets().col(1), direct,
+                                        &lml_direct, nullptr, nullptr));
+    ASSERT_TRUE(GpLogMarginalLikelihood(
+        gp.StandardizedInputs(), gp.StandardizedTargets().col(1),
+        gp.hyperparameters()[1], &lml_model, nullptr, nullptr));
+    EXPECT_NEAR(lml_model, lml_direct, 1e-6);
+  }
+}
+
 TEST(LearnHyperparameters, LearnsOneSetPerOutputWhenNotShared) {
   Matrix x, y;
   SmoothData(30, 2, 2, 13, &x, &y);
@@ -524,9 +567,9 @@ TEST(LearnHyperparameters, LearnsOneSetPerOutputWhenNotShared) {
   GaussianProcess::Options options;
   options.share_hyperparameters = false;
   GaussianProcess gp(options);
-  ASSERT_TRUE(gp.Fit(x, y,
-                     {GpHyperparameters::Default(2), GpHyperparameters::Default(2)},
-                     nullptr));
+  ASSERT_TRUE(gp.Fit(
+      x, y, {GpHyperparameters::Default(2), GpHyperparameters::Default(2)},
+      nullptr));
   HyperparameterFitOptions fit;
   fit.num_restarts = 1;
   HyperparameterFitReport report;
