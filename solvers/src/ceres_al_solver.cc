@@ -92,8 +92,15 @@ class CeresAlSolver final : public NlpSolver {
         return;
       }
       const Eigen::VectorXd shift = *lambda / *rho;
+      // Inexact inner solves: a few iterations, then a multiplier update.
+      // The multipliers converge while the inner problem is still being
+      // solved, which is what a warm-started closed loop needs.
+      const int inner_cap =
+          options_.al_max_inner_iterations > 0
+              ? std::min(iterations_left, options_.al_max_inner_iterations)
+              : iterations_left;
       const PenalizedSolveResult inner = SolvePenalized(
-          evaluator, *rho, shift, options_, iterations_left, time_left, z);
+          evaluator, *rho, shift, options_, inner_cap, time_left, z);
       summary->iterations += inner.iterations;
       summary->outer_iterations = outer + 1;
       evaluator->Project(z);
@@ -116,8 +123,13 @@ class CeresAlSolver final : public NlpSolver {
             complementarity, std::min(next_lambda[i], -p->constraints[i]));
       }
       *lambda = next_lambda;
-      if (inner.outcome != PenalizedSolveResult::Outcome::kConverged) {
-        // The inner solve hit a cap: the overall cap is hit too.
+      const bool overall_cap_hit =
+          summary->iterations >= options_.max_iterations ||
+          timer.Seconds() >= options_.max_time_seconds;
+      if (inner.outcome == PenalizedSolveResult::Outcome::kMaxTime ||
+          (inner.outcome == PenalizedSolveResult::Outcome::kMaxIterations &&
+           overall_cap_hit)) {
+        // The inner solve hit an overall cap.
         summary->termination =
             inner.outcome == PenalizedSolveResult::Outcome::kMaxIterations
                 ? SolverTermination::kMaxIterations

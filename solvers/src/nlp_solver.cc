@@ -86,6 +86,10 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
     return fail("al_max_outer_iterations must be >= 1, got " +
                 std::to_string(al_max_outer_iterations));
   }
+  if (al_max_inner_iterations < 0) {
+    return fail("al_max_inner_iterations must be >= 0, got " +
+                std::to_string(al_max_inner_iterations));
+  }
   if (!(al_stationarity_tolerance > 0.0)) {
     return fail("al_stationarity_tolerance must be > 0, got " +
                 number(al_stationarity_tolerance));

@@ -45,6 +45,10 @@ struct NlpSolverOptions {
   double al_penalty_growth = 10.0;   // ceres_al: rho *= growth on slow progress
   double al_max_penalty = 1e10;      // ceres_al: rho never grows beyond this
   int al_max_outer_iterations = 20;  // ceres_al: multiplier updates per solve
+  // ceres_al: iterations of one inner solve before the multipliers are
+  // updated (inexact inner solves, for real-time iterations); 0: each inner
+  // solve runs to convergence. The overall cap is max_iterations.
+  int al_max_inner_iterations = 0;
   // ceres_al: converged also needs the projected Lagrangian gradient below
   // this times max(1, ||J^T r||_inf).
   double al_stationarity_tolerance = 1e-3;
