@@ -1,0 +1,248 @@
+// Cost of the MPC: one warm-started solve per propagation x risk x solver
+// combination on a fixed instance (ego residual GP trained on M transitions
+// of the true plant, one obstacle forecast by its GP), for horizons K and
+// window sizes M; and the full control step (window update, obstacle
+// forecast, solve) of the paper's presets in the closed loop of
+// intersection_left_turn.
+//
+//   mpc_benchmark --benchmark_filter=Solve/ut/dr_cvar_bound
+//   mpc_benchmark --benchmark_filter=ControlStep --benchmark_format=json
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "riskmpc/core/closed_loop.h"
+#include "riskmpc/core/kinematic_bicycle.h"
+#include "riskmpc/core/safety_loss.h"
+#include "riskmpc/core/vehicle_plant.h"
+#include "riskmpc/learning/gp_dataset.h"
+#include "riskmpc/learning/gp_residual_model.h"
+#include "riskmpc/learning/gp_transition_model.h"
+#include "riskmpc/solvers/methods.h"
+#include "riskmpc/solvers/mpc_controller.h"
+#include "riskmpc/solvers/mpc_problem.h"
+
+namespace riskmpc {
+namespace {
+
+[[noreturn]] void Die(const std::string& what) {
+  std::fprintf(stderr, "mpc_benchmark: %s\n", what.c_str());
+  std::abort();
+}
+
+// A fixed MPC instance: the ego at 5 m/s on a straight lane, a slower car
+// 12 m ahead and 1.5 m to the left; both GPs trained on M transitions.
+struct Instance {
+  KinematicBicycleModel nominal;
+  std::unique_ptr<GpResidualModel> residual;
+  std::unique_ptr<GpTransitionModel> transition;
+  SafetyLoss loss{5.04};
+  MpcStage stage;
+
+  Instance(int horizon, int window) {
+    // Ego data: the true plant driven by a gentle weave.
+    VehiclePlant plant;
+    plant.Reset(EgoState(0, 0, 0, 5.0));
+    std::vector<EgoState> xs{plant.Observe()};
+    std::vector<Input> us;
+    for (int t = 0; t < window; ++t) {
+      const Input u(0.3 * std::sin(0.1 * t), 0.03 * std::sin(0.07 * t));
+      plant.Step(u, 0.1);
+      us.push_back(u);
+      xs.push_back(plant.Observe());
+    }
+    std::string error;
+    GpDataset ego;
+    if (!BuildResidualDataset(xs, us, nominal, window, &ego, &error)) Die(error);
+    GpResidualModel::Options ro;
+    ro.gp.window_size = window;
+    residual = std::make_unique<GpResidualModel>(ro);
+    GpFitReport report;
+    if (!residual->Fit(ego, true, &report)) Die(report.message);
+    // Obstacle data: a car at 3.3 m/s with a little speed wobble.
+    std::vector<ObstacleState> obs;
+    double y = 0.0;
+    for (int t = 0; t <= window; ++t) {
+      const double v = 3.3 + 0.2 * std::sin(0.2 * t);
+      obs.push_back(ObstacleState(12.0 + y, 1.5, 0.0, v));
+      y += 0.1 * v;
+    }
+    GpDataset env;
+    if (!BuildObstacleDataset(obs, ObstacleTarget::kIncrement, window, &env, &error)) {
+      Die(error);
+    }
+    GpTransitionModel::Options to;
+    to.gp.window_size = window;
+    transition = std::make_unique<GpTransitionModel>(to);
+    if (!transition->Fit(env, true, &report)) Die(report.message);
+
+    auto ut = CreatePropagator("ut", PropagatorOptions(), &error);
+    ObstacleForecast forecast;
+    if (!ut->ForecastObstacle(*transition, ObstacleState(12.0, 1.5, 0.0, 3.3),
+                              horizon, &forecast, &error)) {
+      Die(error);
+    }
+    stage.propagation.nominal = &nominal;
+    stage.propagation.residual = residual.get();
+    stage.propagation.loss = &loss;
+    stage.propagation.x0 = EgoState(0, 0, 0, 5.0);
+    stage.propagation.horizon = horizon;
+    stage.propagation.obstacles.push_back(forecast);
+    for (int k = 0; k <= horizon; ++k) {
+      stage.reference.push_back(EgoState(0.5 * k, 0, 0, 5.0));
+      stage.lane_centres.push_back(Eigen::Vector2d(0.5 * k, 0));
+      stage.lane_normals.push_back(Eigen::Vector2d(0, 1));
+    }
+    stage.right_limit = -2.325;
+    stage.left_limit = 4.325;
+  }
+};
+
+// One warm-started solve: the instance is solved once outside the timed
+// loop; each timed solve starts from that plan shifted by one stage, with
+// the multipliers of the previous solve (what the closed loop does).
+void BM_Solve(benchmark::State& state, std::string propagation,
+              std::string risk, std::string solver_name) {
+  const int horizon = static_cast<int>(state.range(0));
+  const int window = static_cast<int>(state.range(1));
+  Instance instance(horizon, window);
+  std::string error;
+  auto propagator = CreatePropagator(propagation, PropagatorOptions(), &error);
+  auto measure = CreateRiskMeasure(risk, RiskOptions(), &error);
+  NlpSolverOptions so = MpcController::Options::DefaultSolverOptions();
+  auto solver = CreateNlpSolver(solver_name, so, &error);
+  if (!propagator || !measure || !solver) Die(error);
+  MpcProblemOptions po;
+  po.horizon = horizon;
+  MpcProblem problem(*propagator, *measure, po);
+  if (!problem.SetStage(instance.stage, &error)) Die(error);
+  Eigen::VectorXd solved = Eigen::VectorXd::Zero(problem.NumVariables());
+  SolverWarmStart warm;
+  solver->Solve(problem, solved.data(), &warm);
+  Eigen::VectorXd start = solved;
+  start.head(start.size() - 2) = solved.tail(solved.size() - 2);
+  int iterations = 0, evaluations = 0;
+  double violation = 0.0;
+  for (auto _ : state) {
+    Eigen::VectorXd z = start;
+    SolverWarmStart w = warm;
+    const int before = problem.num_propagations();
+    const SolverSummary s = solver->Solve(problem, z.data(), &w);
+    evaluations += problem.num_propagations() - before;
+    iterations += s.iterations;
+    violation = std::max(violation, s.max_violation);
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.counters["iterations"] =
+      benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["evaluations"] =
+      benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
+  state.counters["max_violation"] = violation;
+}
+
+// One propagation of the horizon with sensitivities on the same instance.
+void BM_Propagate(benchmark::State& state, std::string propagation) {
+  const int horizon = static_cast<int>(state.range(0));
+  const int window = static_cast<int>(state.range(1));
+  Instance instance(horizon, window);
+  std::string error;
+  auto propagator = CreatePropagator(propagation, PropagatorOptions(), &error);
+  if (!propagator) Die(error);
+  Eigen::MatrixX2d u = Eigen::MatrixX2d::Zero(horizon, 2);
+  Propagation out;
+  for (auto _ : state) {
+    if (!propagator->Propagate(instance.stage.propagation, u, true, &out, &error)) {
+      Die(error);
+    }
+    benchmark::DoNotOptimize(out.stages.data());
+  }
+}
+
+// The full control step of a preset in the closed loop: observation in,
+// control out (window update, obstacle forecast, solve). The first 60
+// steps (the window fills at 50) run outside the timed loop.
+void BM_ControlStep(benchmark::State& state, std::string method) {
+  std::string error;
+  auto scenario = LoadScenario("intersection_left_turn", &error);
+  if (!scenario) Die(error);
+  MethodSpec spec;
+  if (!ParseMethod(method, &spec, &error)) Die(error);
+  const int warmup = 60;
+  std::unique_ptr<Controller> controller;
+  std::unique_ptr<Simulator> sim;
+  std::vector<Observation> history;
+  auto restart = [&]() {
+    controller = CreateController(spec, &error);
+    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
+    sim = std::make_unique<Simulator>(*scenario, 3);
+    history.clear();
+    for (int t = 0; t < warmup; ++t) {
+      history.push_back(sim->Observe());
+      StageReport report;
+      sim->Step(controller->Compute(history, &report));
+    }
+  };
+  restart();
+  for (auto _ : state) {
+    if (sim->step() >= scenario->steps - 1) {
+      state.PauseTiming();
+      restart();
+      state.ResumeTiming();
+    }
+    history.push_back(sim->Observe());
+    StageReport report;
+    const Input u = controller->Compute(history, &report);
+    state.PauseTiming();
+    sim->Step(u);
+    state.ResumeTiming();
+  }
+}
+
+void RegisterAll() {
+  const std::vector<std::vector<int64_t>> sizes = {
+      {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
+  for (const std::string& p : PropagatorNames()) {
+    auto* b = benchmark::RegisterBenchmark(("BM_Propagate/" + p).c_str(), BM_Propagate, p);
+    b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+    for (const auto& s : sizes) b->Args(s);
+  }
+  for (const std::string& p : PropagatorNames()) {
+    for (const std::string& r : RiskMeasureNames()) {
+      for (const std::string& s : NlpSolverNames()) {
+        auto* b = benchmark::RegisterBenchmark(
+            ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s);
+        b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+        // The full size grid for the paper's propagator, K = 30, M = 50 for
+        // the other combinations.
+        if (p == "ut" && (r == "dr_cvar_bound" || r == "mean")) {
+          for (const auto& sz : sizes) b->Args(sz);
+        } else {
+          b->Args({30, 50});
+        }
+      }
+    }
+  }
+  for (const std::string& m :
+       {"vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty",
+        "dr-ut-mpc@ipopt"}) {
+    benchmark::RegisterBenchmark(("BM_ControlStep/" + std::string(m)).c_str(),
+                                 BM_ControlStep, std::string(m))
+        ->Unit(benchmark::kMicrosecond);
+  }
+}
+
+}  // namespace
+}  // namespace riskmpc
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  riskmpc::RegisterAll();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
