@@ -98,6 +98,9 @@ endif()
 if(BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+if(BUILD_DOCS_EXAMPLES)
+  add_subdirectory(docs)
+endif()
 
 # Package configuration: find_package(riskmpc) gives riskmpc::riskmpc.
 include(CMakePackageConfigHelpers)
