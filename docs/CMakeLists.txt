@@ -46,6 +46,23 @@ if(BUILD_TESTING)
                        docs_add_propagator docs_write_scenario
                        PROPERTIES LABELS docs)
 
+  # Tutorial 1, the ablation: the runner linked with the new measure.
+  if(BUILD_BENCHMARKS)
+    add_executable(docs_ablation_gaussian_entropic
+                   examples/add_risk_measure/ablation_main.cc)
+    target_link_libraries(docs_ablation_gaussian_entropic PRIVATE
+                          docs_gaussian_entropic riskmpc_ablation)
+    target_compile_options(docs_ablation_gaussian_entropic PRIVATE
+                           ${RISKMPC_WARNINGS})
+    add_test(NAME docs_ablation_gaussian_entropic
+             COMMAND docs_ablation_gaussian_entropic
+                     --methods=cvar-mpc,ut/gaussian_entropic/ceres_al
+                     --seeds=1 --steps=60 --quiet)
+    # Exit code 0: every run of both methods completed (2: unknown method).
+    set_tests_properties(docs_ablation_gaussian_entropic PROPERTIES
+                         LABELS docs)
+  endif()
+
   # Tutorial 4: a tiny ablation with trajectory logs, plotted. Skipped (77)
   # when Debian's matplotlib is missing.
   if(BUILD_BENCHMARKS)

@@ -172,8 +172,8 @@ def plot_snapshots(logs, methods, times, scenario, out, window):
             if s.get("fallback"):
                 ax.text(0.02, 0.02, "fallback", transform=ax.transAxes,
                         fontsize=7, color="darkred")
-    fig.suptitle("Closed-loop snapshots%s: ego prediction (red), obstacle "
-                 "prediction with 2-sigma ellipses (green)"
+    fig.suptitle("Closed-loop snapshots%s\nego predicted means (red), "
+                 "obstacle predicted means and 2-sigma ellipses (green)"
                  % (" (" + scenario["name"] + ")" if scenario["name"] else ""),
                  fontsize=9)
     fig.tight_layout()
