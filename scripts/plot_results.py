@@ -183,7 +183,7 @@ def plot_snapshots(logs, methods, times, scenario, out, window):
     return path
 
 
-def plot_safety_loss(all_logs, methods, out, results):
+def plot_safety_loss(all_logs, methods, out, results, floor):
     fig, ax = plt.subplots(figsize=(7.5, 4.0))
     cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, method in enumerate(methods):
@@ -197,6 +197,13 @@ def plot_safety_loss(all_logs, methods, out, results):
             ax.plot([s["time"] for s in log], [s["safety_loss"] for s in log],
                     color=color, lw=1.0, alpha=0.8, label=label)
     ax.axhline(0.0, color="black", lw=1.0, ls="--")
+    # Far from the obstacle the loss is large and negative; the interesting
+    # part is near zero.
+    lowest = min(s["safety_loss"] for logs in all_logs.values()
+                 for log in logs.values() for s in log)
+    if floor is not None and lowest < floor:
+        top = ax.get_ylim()[1]
+        ax.set_ylim(floor, top)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("safety loss r^2 - ||p_ego - p_obs||^2 [m^2]")
     ax.set_title("True safety loss over time (> 0: inside the safety radius)",
@@ -248,7 +255,12 @@ def main():
                    help="seed shown in the snapshots (default: the first)")
     p.add_argument("--window", type=float, default=20.0,
                    help="smallest width of a snapshot [m]")
+    p.add_argument("--loss_floor", type=float, default=-100.0,
+                   help="lower end of the safety-loss axis [m^2] (values "
+                        "below are cut off); 'nan' for the full range")
     args = p.parse_args()
+    if args.loss_floor != args.loss_floor:  # nan
+        args.loss_floor = None
 
     with open(args.ablation) as f:
         ablation = json.load(f)
@@ -297,7 +309,8 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     for path in (plot_snapshots(shown, methods, times, scenario, args.out,
                                 args.window),
-                 plot_safety_loss(all_logs, methods, args.out, results),
+                 plot_safety_loss(all_logs, methods, args.out, results,
+                                  args.loss_floor),
                  plot_stage_time(all_logs, methods, args.out)):
         print(path)
 
