@@ -7,8 +7,15 @@ foreach(subject gp propagation risk mpc)
                           benchmark::benchmark)
     target_compile_options(${subject}_benchmark PRIVATE ${RISKMPC_WARNINGS})
     if(BUILD_TESTING)
+      # The MPC grid is large (every combination, closed-loop steps): its
+      # smoke run covers one solve per risk measure and one control step.
+      set(smoke_filter "")
+      if(subject STREQUAL "mpc")
+        set(smoke_filter
+            "--benchmark_filter=BM_Propagate/ut/K:10|BM_Solve/ut/.*/ceres_al/K:30/M:50|BM_ControlStep/vanilla-mpc")
+      endif()
       add_test(NAME ${subject}_benchmark_smoke
-               COMMAND ${subject}_benchmark --benchmark_min_time=0.01)
+               COMMAND ${subject}_benchmark --benchmark_min_time=0.01 ${smoke_filter})
       set_tests_properties(${subject}_benchmark_smoke PROPERTIES LABELS bench)
     endif()
   endif()

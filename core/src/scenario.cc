@@ -408,6 +408,16 @@ std::string ScenarioDirectory() {
   if (fs::is_directory(RISKMPC_SOURCE_SCENARIO_DIR, ec)) {
     return RISKMPC_SOURCE_SCENARIO_DIR;
   }
+  if (fs::is_directory(RISKMPC_INSTALL_SCENARIO_DIR, ec)) {
+    return RISKMPC_INSTALL_SCENARIO_DIR;
+  }
+  // An installed tree moved elsewhere: <prefix>/bin/<program> next to
+  // <prefix>/share/riskmpc/scenarios.
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path rel = exe.parent_path().parent_path() / "share" / "riskmpc" / "scenarios";
+    if (fs::is_directory(rel, ec)) return rel.string();
+  }
   return RISKMPC_INSTALL_SCENARIO_DIR;
 }
 

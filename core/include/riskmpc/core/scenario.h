@@ -121,8 +121,9 @@ std::optional<Scenario> ParseScenario(const std::string& yaml_text,
 std::string ScenarioToYaml(const Scenario& scenario);
 // Names of the shipped scenarios, sorted.
 std::vector<std::string> ShippedScenarioNames();
-// Directory searched for shipped scenarios (build tree, then install tree,
-// or $RISKMPC_SCENARIO_DIR when set).
+// Directory searched for shipped scenarios: $RISKMPC_SCENARIO_DIR when set,
+// else the source tree, else the configured install tree, else
+// ../share/riskmpc/scenarios next to the running program (a moved install).
 std::string ScenarioDirectory();
 
 }  // namespace riskmpc

@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""Runs the benchmarks and writes docs/performance.md from their JSON.
+
+    /usr/bin/python3 scripts/performance_report.py --build build \
+        --out docs/performance.md [--min_time 0.2] [--ablation results.json]
+
+Every figure in the page comes from the benchmark JSON of this run (kept
+beside the page as performance.json); nothing is typed in by hand. Medians
+of --repetitions repetitions are used; the machine is shared, so ratios
+measured in the same run are the meaningful figures.
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+
+
+def run(binary, filt, min_time, reps):
+    out = subprocess.run(
+        [binary, f"--benchmark_filter={filt}", f"--benchmark_min_time={min_time}",
+         f"--benchmark_repetitions={reps}", "--benchmark_report_aggregates_only=true",
+         "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def medians(report):
+    """name -> median real time in microseconds (aggregate 'median' rows)."""
+    res = {}
+    for b in report["benchmarks"]:
+        if b.get("aggregate_name", "median") != "median":
+            continue
+        name = b.get("run_name", b["name"])
+        t = b["real_time"]
+        unit = b.get("time_unit", "us")
+        scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}[unit]
+        res[name] = t * scale
+        for k in ("iterations_avg", "evaluations"):
+            pass
+    return res
+
+
+def counters(report, name, key):
+    for b in report["benchmarks"]:
+        if b.get("run_name", b["name"]) == name and b.get("aggregate_name", "median") == "median":
+            return b.get(key)
+    return None
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--out", default="docs/performance.md")
+    ap.add_argument("--min_time", default="0.2")
+    ap.add_argument("--repetitions", type=int, default=3)
+    args = ap.parse_args()
+    b = os.path.join(args.build, "bench")
+    raw = {}
+    raw["mpc_steps"] = run(os.path.join(b, "mpc_benchmark"), "BM_ControlStep", args.min_time, args.repetitions)
+    raw["mpc_solve"] = run(os.path.join(b, "mpc_benchmark"),
+                           "BM_Solve/ut/dr_cvar_bound/ceres_al|BM_Propagate/ut", args.min_time, args.repetitions)
+    raw["gp"] = run(os.path.join(b, "gp_benchmark"),
+                    "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
+                    args.min_time, args.repetitions)
+    med = {}
+    for r in raw.values():
+        med.update(medians(r))
+    with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
+        json.dump(raw, f, indent=1)
+
+    def g(name):
+        return med.get(name)
+
+    def ms(v):
+        return "-" if v is None else f"{v / 1e3:.2f} ms"
+
+    def us(v):
+        return "-" if v is None else f"{v:.1f} us"
+
+    def ratio(a, c):
+        return "-" if a is None or c is None or c == 0 else f"{a / c:.2f}"
+
+    def verdict(ok):
+        return "met" if ok else "**not met**"
+
+    dr = g("BM_ControlStep/dr-ut-mpc")
+    van = g("BM_ControlStep/vanilla-mpc")
+    ip = g("BM_ControlStep/dr-ut-mpc@ipopt")
+    pen = g("BM_ControlStep/dr-ut-mpc@ceres_penalty")
+    s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
+    s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
+    s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
+    p30 = g("BM_Propagate/ut/K:30/M:50")
+    p60 = g("BM_Propagate/ut/K:60/M:50")
+    p200 = g("BM_Propagate/ut/K:30/M:200")
+    sparse = g("BM_SparseGpPredictJacobians/m:50")
+    exact50 = g("BM_GpPredictJacobians/M:50")
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    lines = [
+        "# Performance",
+        "",
+        "Written by `scripts/performance_report.py` from the benchmark JSON of one",
+        f"run (`{os.path.basename(os.path.splitext(args.out)[0])}.json` beside this page); regenerate, do not edit.",
+        f"Machine: {os.cpu_count()} cores, {cpu}; shared with other work while measured,",
+        "so the ratios (measured in the same run) mean more than the absolute times.",
+        f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
+        "(medians of the repetitions, wall time).",
+        "",
+        "## Targets",
+        "",
+        "| target | measured | verdict |",
+        "|---|---|---|",
+        f"| DR-UT-MPC control step (window update, obstacle forecast, solve), K = 30, M = 50, `intersection_left_turn`: <= 5 ms | {ms(dr)} | {verdict(dr is not None and dr <= 5000)} |",
+        f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(dr)} = {ratio(ip, dr)}x | {verdict(ip is not None and dr is not None and ip >= 10 * dr)} |",
+        f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
+        f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
+        f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
+        f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
+        f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
+        "",
+        "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
+        "",
+        "| preset | median per step |",
+        "|---|---|",
+    ]
+    for m in ["vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty", "dr-ut-mpc@ipopt"]:
+        lines.append(f"| {m} | {ms(g('BM_ControlStep/' + m))} |")
+    lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
+              "| K | M | warm-started solve | iterations | propagation |", "|---|---|---|---|---|"]
+    for k, m in [(10, 50), (30, 25), (30, 50), (30, 100), (30, 200), (60, 50)]:
+        sname = f"BM_Solve/ut/dr_cvar_bound/ceres_al/K:{k}/M:{m}"
+        it = counters(raw["mpc_solve"], sname, "iterations")
+        lines.append(f"| {k} | {m} | {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} | {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
+    lines += ["", "## Gaussian process (`gp_benchmark`)", "", "| benchmark | median |", "|---|---|"]
+    for n in sorted(k for k in med if k.startswith("BM_Gp") or k.startswith("BM_Sparse")):
+        lines.append(f"| `{n}` | {us(med[n])} |")
+    lines.append("")
+    with open(args.out, "w") as f:
+        f.write("\n".join(lines))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
