@@ -227,7 +227,7 @@ void RegisterAll() {
       }
     }
   }
-  for (const std::string& m :
+  for (const char* m :
        {"vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty",
         "dr-ut-mpc@ipopt"}) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + std::string(m)).c_str(),
