@@ -9,6 +9,7 @@ option(BUILD_BENCHMARKS "Build the Google Benchmark binaries and the ablation ru
 option(BUILD_DOCS_EXAMPLES "Build the examples under docs/examples" ON)
 option(RISKMPC_WITH_IPOPT "Build the IPOPT solver plugin" ON)
 option(RISKMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RISKMPC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -97,6 +98,9 @@ if(BUILD_TESTING)
 endif()
 if(BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(RISKMPC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package configuration: find_package(riskmpc) gives riskmpc::riskmpc.

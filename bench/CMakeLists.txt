@@ -24,3 +24,9 @@ target_compile_options(riskmpc_ablation PRIVATE ${RISKMPC_WARNINGS})
 add_executable(ablation ablation.cc)
 target_link_libraries(ablation PRIVATE riskmpc_ablation)
 target_compile_options(ablation PRIVATE ${RISKMPC_WARNINGS})
+
+# Soak run of the closed loop (scripts/soak.sh): NaN, fallback accounting and
+# memory growth over at least 20,000 control steps.
+add_executable(soak soak.cc)
+target_link_libraries(soak PRIVATE riskmpc::solvers)
+target_compile_options(soak PRIVATE ${RISKMPC_WARNINGS})

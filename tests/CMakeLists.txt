@@ -1,4 +1,4 @@
-foreach(module core learning propagation risk solvers bench)
+foreach(module core learning propagation risk solvers bench reliability)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -57,6 +57,10 @@ MpcController::MpcController(Options options)
     : options_(std::move(options)), nominal_(options_.nominal) {}
 
 bool MpcController::Reset(const Scenario& scenario, std::string* error) {
+  // A failed Reset leaves no problem behind (they reference the plugins), so
+  // Compute falls back instead of using half-replaced parts.
+  problem_.reset();
+  nominal_problem_.reset();
   if (!options_.IsValid(error)) return false;
   scenario_ = scenario;
   if (std::abs(scenario.ts - options_.nominal.ts) > 1e-12) {
@@ -282,6 +286,10 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   const int K = options_.problem.horizon;
   if (!AllFinite(obs)) {
     report->message = "non-finite observation; ";
+    return Fallback(obs, report);
+  }
+  if (!problem_ || !nominal_problem_) {
+    report->message = "not reset (or the last Reset failed); ";
     return Fallback(obs, report);
   }
   if (options_.learning) Learn(history, report);

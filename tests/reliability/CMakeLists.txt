@@ -1,0 +1,3 @@
+riskmpc_add_test(reliability reliability_test
+  SOURCES reliability_test.cc
+  DEPS riskmpc::solvers)
