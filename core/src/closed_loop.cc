@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "riskmpc/core/reference_path.h"
 #include "riskmpc/core/simulator.h"
@@ -43,8 +44,15 @@ bool RunOptions::IsValid(std::string* error) const {
     if (error) *error = "RunOptions.steps must be -1 or >= 1, got " + std::to_string(steps);
     return false;
   }
-  if ((q_diag.array() < 0.0).any() || (r_diag.array() < 0.0).any()) {
-    if (error) *error = "RunOptions: Q and R weights must be >= 0";
+  // !(w >= 0) also rejects NaN, which would make every total cost NaN.
+  if (!(q_diag.array() >= 0.0).all() || !(r_diag.array() >= 0.0).all() ||
+      !q_diag.allFinite() || !r_diag.allFinite()) {
+    if (error) {
+      std::ostringstream os;
+      os << "RunOptions: Q and R weights must be finite and >= 0, got q_diag ["
+         << q_diag.transpose() << "], r_diag [" << r_diag.transpose() << "]";
+      *error = os.str();
+    }
     return false;
   }
   return limits.IsValid(error);

@@ -423,14 +423,17 @@ TEST(MpcProblemOptions, RejectsAHorizonBelowOneAndNegativeWeights) {
 
 TEST(RunOptions, RejectsNegativeCostWeights) {
   const Scenario s = Load("static_obstacle");
-  for (int which = 0; which < 2; ++which) {
+  for (int which = 0; which < 4; ++which) {
     RunOptions o;
     o.steps = 5;
     if (which == 0) o.q_diag[0] = -1.0;
     if (which == 1) o.r_diag[1] = -3.0;
+    if (which == 2) o.q_diag[2] = kNaN;  // would make every cost NaN
+    if (which == 3) o.r_diag[0] = kInf;
     std::string error;
-    EXPECT_FALSE(o.IsValid(&error));
-    EXPECT_TRUE(Contains(error, "Q and R")) << error;
+    EXPECT_FALSE(o.IsValid(&error)) << which;
+    EXPECT_TRUE(Contains(error, "q_diag")) << error;
+    EXPECT_TRUE(Contains(error, "r_diag")) << error;
     PathFollower follower;
     RunMetrics m;
     EXPECT_FALSE(RunClosedLoop(s, &follower, o, &m, &error));
