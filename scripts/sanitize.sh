@@ -7,8 +7,10 @@
 #   CXX=clang++ scripts/sanitize.sh           # with clang
 #   scripts/sanitize.sh -L reliability        # extra arguments go to ctest
 #   scripts/sanitize.sh -E 'bench_smoke|PresetSmoke'   # leave out slow tests
+#   TARGETS="reliability_test ablation_test" scripts/sanitize.sh -L 'reliability|bench'
 #
-# JOBS (default 2) sets the build and ctest parallelism.
+# JOBS (default 2) sets the build and ctest parallelism; TARGETS (default:
+# everything) the targets built; RISKMPC_ASAN_BUILD_DIR the build directory.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -21,7 +23,12 @@ if [[ -n "${CXX:-}" ]]; then
   cmake_args+=(-DCMAKE_CXX_COMPILER="${CXX}")
 fi
 cmake -S "${ROOT}" -B "${BUILD_DIR}" "${cmake_args[@]}" > /dev/null
-cmake --build "${BUILD_DIR}" -j "${JOBS}"
+if [[ -n "${TARGETS:-}" ]]; then
+  # shellcheck disable=SC2086
+  cmake --build "${BUILD_DIR}" -j "${JOBS}" --target ${TARGETS}
+else
+  cmake --build "${BUILD_DIR}" -j "${JOBS}"
+fi
 
 # Leak checking is on; Ceres and glog keep a few singletons alive until exit,
 # which LeakSanitizer does not report as leaks (still reachable).

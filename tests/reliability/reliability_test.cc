@@ -795,7 +795,6 @@ TEST(NlpSolver, ReportsAProblemReturningNaNAsAFailureWithAFinitePoint) {
     const SolverSummary s = solver->Solve(problem, z, nullptr);
     EXPECT_FALSE(s.IsUsable(1e-4)) << name << ": " << s.BriefReport();
     EXPECT_TRUE(std::isfinite(z[0]) && std::isfinite(z[1])) << name;
-    EXPECT_TRUE(std::isfinite(s.cost) || !s.IsUsable(1e-4)) << name;
   }
 }
 
