@@ -64,6 +64,7 @@ int Polyline::SegmentAt(double s) const {
 }
 
 Point2 Polyline::TangentAt(double s) const {
+  if (empty()) return Point2(1.0, 0.0);  // no segment: any unit vector
   const int i = SegmentAt(s);
   return (points_[i + 1] - points_[i]).normalized();
 }
@@ -74,6 +75,7 @@ double Polyline::HeadingAt(double s) const {
 }
 
 Point2 Polyline::PointAt(double s) const {
+  if (empty()) return points_.empty() ? Point2::Zero() : points_[0];
   const int i = SegmentAt(s);
   return points_[i] + (s - cumulative_[i]) * TangentAt(s);
 }

@@ -287,6 +287,28 @@ Scenario WithEgoRoute(std::vector<RouteSegment> segments) {
   return s;
 }
 
+// A positive but tiny length passes the loader and collapses to one point.
+TEST(ScenarioLoader, AcceptsATinyRouteWhoseControllersThenRefuseIt) {
+  std::string error;
+  std::optional<Scenario> s = ParseScenario(
+      RouteScenario("\n      - straight: 1e-12"), "tiny.yaml", &error);
+  ASSERT_TRUE(s) << error;
+  EXPECT_TRUE(ReferencePath(*s).path().empty());
+  PathFollower follower;
+  EXPECT_FALSE(follower.Reset(*s, &error));
+  EXPECT_TRUE(Contains(error, "empty")) << error;
+  std::unique_ptr<Controller> mpc = MakeController("dr-ut-mpc");
+  error.clear();
+  EXPECT_FALSE(mpc->Reset(*s, &error));
+  EXPECT_TRUE(Contains(error, "empty")) << error;
+  RunOptions options;
+  options.steps = 5;
+  RunMetrics m;
+  error.clear();
+  EXPECT_FALSE(RunClosedLoop(*s, &follower, options, &m, &error));
+  EXPECT_FALSE(error.empty());
+}
+
 TEST(RunClosedLoop, RejectsAScenarioWithoutAnEgoRoute) {
   const Scenario s = WithEgoRoute({});
   PathFollower follower;
@@ -302,6 +324,8 @@ TEST(ReferencePath, GivesFiniteReferencesOnAOnePointPath) {
   RouteSegment zero;
   zero.length = RandomValue::Fixed(0.0);
   const ReferencePath ref(WithEgoRoute({zero}));
+  EXPECT_TRUE(ref.path().empty());  // what Reset of every controller checks
+  // Still no out-of-bounds read (AddressSanitizer) and finite values.
   const std::vector<EgoState> h = ref.Horizon(EgoState(1.0, 2.0, 0.3, 4.0), 30);
   ASSERT_EQ(h.size(), 31u);
   for (const EgoState& p : h) EXPECT_TRUE(p.allFinite()) << p.transpose();
