@@ -57,7 +57,9 @@ void FuzzFlags(const std::string& text) {
   const std::vector<riskmpc::AblationJob> jobs = riskmpc::MakeJobs(options);
   Require(jobs.size() == options.methods.size() * options.seeds,
           "MakeJobs size is not methods x seeds");
-  if (options.sharded()) {
+  // A huge valid shard count (--shard=2/90000000) only makes the check
+  // below slow, so the partition is checked for small counts.
+  if (options.sharded() && options.shard_count <= 64) {
     size_t total = 0;
     for (int i = 0; i < options.shard_count; ++i) {
       total += riskmpc::ShardJobs(jobs, i, options.shard_count).size();
