@@ -50,7 +50,8 @@ void FuzzFlags(const std::string& text) {
   }
   // Job lists are method-major and sharding partitions them; bounded so
   // that a huge --seeds does not turn into an allocation test.
-  if (options.merging() ||
+  // --help and --list exit before anything runs, whatever the other flags.
+  if (options.help || options.list || options.merging() ||
       static_cast<double>(options.seeds) * options.methods.size() > 1e5) {
     return;
   }
