@@ -32,3 +32,9 @@ add_executable(ablation ablation.cc)
 target_link_libraries(ablation PRIVATE riskmpc_ablation)
 target_compile_options(ablation PRIVATE ${RISKMPC_WARNINGS})
 install(TARGETS ablation RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Soak run of the closed loop (scripts/soak.sh): NaN, fallback accounting and
+# memory growth over at least 20,000 control steps.
+add_executable(soak soak.cc)
+target_link_libraries(soak PRIVATE riskmpc::solvers)
+target_compile_options(soak PRIVATE ${RISKMPC_WARNINGS})
