@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -170,30 +171,48 @@ double GetDouble(const Json& j, const char* key, double if_null) {
   return v.is_null() ? if_null : v.get<double>();
 }
 
+// Reads an integer field, rejecting floats and out-of-range values (a cast
+// from such a double is undefined behaviour).
+template <typename T>
+T GetInteger(const Json& j, const char* key) {
+  const Json& v = j.at(key);
+  const bool ok =
+      v.is_number_unsigned()
+          ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
+          : v.is_number_integer() && std::numeric_limits<T>::is_signed &&
+                v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                v.get<int64_t>() <= static_cast<int64_t>(std::numeric_limits<T>::max());
+  if (!ok) {
+    throw std::runtime_error(std::string("key \"") + key +
+                             "\": expected an integer in range, got " + v.dump());
+  }
+  return v.get<T>();
+}
+
 RunRecord RecordFromJson(const Json& j) {
   RunRecord r;
-  r.job = j.at("job").get<int>();
+  r.job = GetInteger<int>(j, "job");
   r.method = j.at("method").get<std::string>();
   r.propagation = j.at("propagation").get<std::string>();
   r.risk = j.at("risk").get<std::string>();
   r.solver = j.at("solver").get<std::string>();
-  r.seed = j.at("seed").get<uint64_t>();
+  r.seed = GetInteger<uint64_t>(j, "seed");
   r.ok = j.at("ok").get<bool>();
   if (!r.ok) r.error = j.at("error").get<std::string>();
   RunMetrics& m = r.metrics;
   m.seed = r.seed;
-  m.steps = j.at("steps").get<int>();
+  m.steps = GetInteger<int>(j, "steps");
   m.total_cost = GetDouble(j, "total_cost", NAN);
   m.collided = j.at("collided").get<bool>();
   m.collision_time = GetDouble(j, "collision_time", -1.0);
   m.max_safety_loss = GetDouble(j, "max_safety_loss", NAN);
   m.min_distance = GetDouble(j, "min_distance", NAN);
-  m.lane_violation_steps = j.at("lane_violation_steps").get<int>();
+  m.lane_violation_steps = GetInteger<int>(j, "lane_violation_steps");
   m.max_lane_violation = GetDouble(j, "max_lane_violation", NAN);
   m.progress = GetDouble(j, "progress", NAN);
-  m.fallback_stages = j.at("fallback_stages").get<int>();
-  m.infeasible_stages = j.at("infeasible_stages").get<int>();
-  m.replaced_controls = j.at("replaced_controls").get<int>();
+  m.fallback_stages = GetInteger<int>(j, "fallback_stages");
+  m.infeasible_stages = GetInteger<int>(j, "infeasible_stages");
+  m.replaced_controls = GetInteger<int>(j, "replaced_controls");
   m.max_violation = GetDouble(j, "max_violation", NAN);
   m.stage_time_ms = j.at("stage_time_ms").get<std::vector<double>>();
   return r;
@@ -970,7 +989,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
                std::string(kShardFormat) + "\")";
         return false;
       }
-      if (j.at("version").get<int>() != kShardVersion) {
+      if (GetInteger<int>(j, "version") != kShardVersion) {
         *err = name + ": shard version " + j.at("version").dump() +
                ", expected " + std::to_string(kShardVersion);
         return false;
@@ -986,8 +1005,15 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
             c.at("scenario_fingerprint").get<std::string>().c_str(), nullptr,
             16);
         merged.methods = c.at("methods").get<std::vector<std::string>>();
-        merged.seeds = c.at("seeds").get<std::vector<uint64_t>>();
-        merged.steps = c.at("steps").get<int>();
+        merged.seeds.clear();
+        for (const Json& seed : c.at("seeds")) {
+          if (!seed.is_number_unsigned()) {
+            throw std::runtime_error("key \"seeds\": expected unsigned integers, got " +
+                                     seed.dump());
+          }
+          merged.seeds.push_back(seed.get<uint64_t>());
+        }
+        merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
@@ -1014,6 +1040,9 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         by_job.emplace(r.job, std::make_pair(std::move(r), name));
       }
     } catch (const nlohmann::json::exception& e) {
+      *err = name + ": malformed shard file: " + e.what();
+      return false;
+    } catch (const std::runtime_error& e) {
       *err = name + ": malformed shard file: " + e.what();
       return false;
     }

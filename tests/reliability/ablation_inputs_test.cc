@@ -46,7 +46,7 @@ TEST(MergeShardTexts, ReadsBackAShardFileOfTheRunner) {
 // RecordFromJson, j.at("steps").get<int>()). The shard should be rejected
 // as malformed, naming the key. Disabled until RecordFromJson checks
 // integer fields.
-TEST(MergeShardTexts, DISABLED_RejectsAnIntegerFieldHoldingAHugeFloat) {
+TEST(MergeShardTexts, RejectsAnIntegerFieldHoldingAHugeFloat) {
   for (const char* key : {"\"steps\": 3,", "\"fallback_stages\": 0,"}) {
     std::string bad = ShardText();
     const std::string k =
