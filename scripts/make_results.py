@@ -55,6 +55,7 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--figures", default="")
     ap.add_argument("--command", default="", help="command line to quote")
+    ap.add_argument("--notes", default="", help="markdown file appended after the tables")
     ap.add_argument("json", nargs="+")
     args = ap.parse_args()
     parts = [
@@ -86,6 +87,9 @@ def main():
         ]:
             if os.path.exists(os.path.join(args.figures, name)):
                 parts += [f"![{caption}]({rel}/{name})", "", caption, ""]
+    if args.notes:
+        with open(args.notes) as f:
+            parts += ["", f.read()]
     with open(args.out, "w") as f:
         f.write("\n".join(parts))
     return 0
