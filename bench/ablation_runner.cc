@@ -178,13 +178,17 @@ T GetInteger(const Json& j, const char* key) {
   const Json& v = j.at(key);
   const bool ok =
       v.is_number_unsigned()
-          ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
+          ? v.get<uint64_t>() <=
+                static_cast<uint64_t>(std::numeric_limits<T>::max())
           : v.is_number_integer() && std::numeric_limits<T>::is_signed &&
-                v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
-                v.get<int64_t>() <= static_cast<int64_t>(std::numeric_limits<T>::max());
+                v.get<int64_t>() >=
+                    static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                v.get<int64_t>() <=
+                    static_cast<int64_t>(std::numeric_limits<T>::max());
   if (!ok) {
     throw std::runtime_error(std::string("key \"") + key +
-                             "\": expected an integer in range, got " + v.dump());
+                             "\": expected an integer in range, got " +
+                             v.dump());
   }
   return v.get<T>();
 }
@@ -1008,8 +1012,9 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.seeds.clear();
         for (const Json& seed : c.at("seeds")) {
           if (!seed.is_number_unsigned()) {
-            throw std::runtime_error("key \"seeds\": expected unsigned integers, got " +
-                                     seed.dump());
+            throw std::runtime_error(
+                "key \"seeds\": expected unsigned integers, got " +
+                seed.dump());
           }
           merged.seeds.push_back(seed.get<uint64_t>());
         }

@@ -58,7 +58,8 @@ struct Instance {
     }
     std::string error;
     GpDataset ego;
-    if (!BuildResidualDataset(xs, us, nominal, window, &ego, &error)) Die(error);
+    if (!BuildResidualDataset(xs, us, nominal, window, &ego, &error))
+      Die(error);
     GpResidualModel::Options ro;
     ro.gp.window_size = window;
     residual = std::make_unique<GpResidualModel>(ro);
@@ -73,7 +74,8 @@ struct Instance {
       y += 0.1 * v;
     }
     GpDataset env;
-    if (!BuildObstacleDataset(obs, ObstacleTarget::kIncrement, window, &env, &error)) {
+    if (!BuildObstacleDataset(obs, ObstacleTarget::kIncrement, window, &env,
+                              &error)) {
       Die(error);
     }
     GpTransitionModel::Options to;
@@ -156,7 +158,8 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
   Eigen::MatrixX2d u = Eigen::MatrixX2d::Zero(horizon, 2);
   Propagation out;
   for (auto _ : state) {
-    if (!propagator->Propagate(instance.stage.propagation, u, true, &out, &error)) {
+    if (!propagator->Propagate(instance.stage.propagation, u, true, &out,
+                               &error)) {
       Die(error);
     }
     benchmark::DoNotOptimize(out.stages.data());
@@ -207,7 +210,8 @@ void RegisterAll() {
   const std::vector<std::vector<int64_t>> sizes = {
       {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
   for (const std::string& p : PropagatorNames()) {
-    auto* b = benchmark::RegisterBenchmark(("BM_Propagate/" + p).c_str(), BM_Propagate, p);
+    auto* b = benchmark::RegisterBenchmark(("BM_Propagate/" + p).c_str(),
+                                           BM_Propagate, p);
     b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
     for (const auto& s : sizes) b->Args(s);
   }
@@ -227,9 +231,8 @@ void RegisterAll() {
       }
     }
   }
-  for (const char* m :
-       {"vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty",
-        "dr-ut-mpc@ipopt"}) {
+  for (const char* m : {"vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc",
+                        "dr-ut-mpc@ceres_penalty", "dr-ut-mpc@ipopt"}) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + std::string(m)).c_str(),
                                  BM_ControlStep, std::string(m))
         ->Unit(benchmark::kMicrosecond);

@@ -1,13 +1,12 @@
 #include "riskmpc/core/closed_loop.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "riskmpc/core/reference_path.h"
@@ -17,7 +16,9 @@ namespace riskmpc {
 
 bool InputLimits::IsValid(std::string* error) const {
   if (!(max_accel > 0.0) || !(max_steer > 0.0) || !(max_steer_rate > 0.0)) {
-    if (error) *error = "InputLimits: max_accel, max_steer and max_steer_rate must be > 0";
+    if (error)
+      *error =
+          "InputLimits: max_accel, max_steer and max_steer_rate must be > 0";
     return false;
   }
   return true;
@@ -41,7 +42,9 @@ bool InputLimits::Contains(const Input& u, const Input& previous,
 
 bool RunOptions::IsValid(std::string* error) const {
   if (steps < -1 || steps == 0) {
-    if (error) *error = "RunOptions.steps must be -1 or >= 1, got " + std::to_string(steps);
+    if (error)
+      *error =
+          "RunOptions.steps must be -1 or >= 1, got " + std::to_string(steps);
     return false;
   }
   // !(w >= 0) also rejects NaN, which would make every total cost NaN.
@@ -63,15 +66,16 @@ std::string RunMetrics::Summary() const {
   double mean_ms = 0.0;
   for (double t : stage_time_ms) mean_ms += t;
   if (!stage_time_ms.empty()) mean_ms /= stage_time_ms.size();
-  std::snprintf(buf, sizeof(buf),
-                "seed %llu: %d steps, total cost %.1f, collided %s%s, max safety "
-                "loss %.3f m^2, min distance %.2f m, lane violations %d (max "
-                "%.2f m), progress %.1f m, %.3f ms per stage, fallbacks %d",
-                static_cast<unsigned long long>(seed), steps, total_cost,
-                collided ? "yes" : "no",
-                collided ? (" at " + std::to_string(collision_time) + " s").c_str() : "",
-                max_safety_loss, min_distance, lane_violation_steps,
-                max_lane_violation, progress, mean_ms, fallback_stages);
+  std::snprintf(
+      buf, sizeof(buf),
+      "seed %llu: %d steps, total cost %.1f, collided %s%s, max safety "
+      "loss %.3f m^2, min distance %.2f m, lane violations %d (max "
+      "%.2f m), progress %.1f m, %.3f ms per stage, fallbacks %d",
+      static_cast<unsigned long long>(seed), steps, total_cost,
+      collided ? "yes" : "no",
+      collided ? (" at " + std::to_string(collision_time) + " s").c_str() : "",
+      max_safety_loss, min_distance, lane_violation_steps, max_lane_violation,
+      progress, mean_ms, fallback_stages);
   return buf;
 }
 
@@ -97,7 +101,9 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
   if (!options.trajectory_path.empty()) {
     log.open(options.trajectory_path);
     if (!log) {
-      if (error) *error = "cannot write trajectory log '" + options.trajectory_path + "'";
+      if (error)
+        *error =
+            "cannot write trajectory log '" + options.trajectory_path + "'";
       return false;
     }
   }
@@ -121,14 +127,16 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
     for (const Agent& a : sim.agents()) {
       const double d = (x.head<2>() - a.state().head<2>()).norm();
       metrics->min_distance = std::min(metrics->min_distance, d);
-      metrics->max_safety_loss = std::max(metrics->max_safety_loss, r * r - d * d);
+      metrics->max_safety_loss =
+          std::max(metrics->max_safety_loss, r * r - d * d);
     }
     const double lat = reference.Project(x).lateral;
     const double excess = std::max(lat - scenario.road.left_limit,
                                    scenario.road.right_limit - lat);
     if (excess > 0.0) {
       ++metrics->lane_violation_steps;
-      metrics->max_lane_violation = std::max(metrics->max_lane_violation, excess);
+      metrics->max_lane_violation =
+          std::max(metrics->max_lane_violation, excess);
     }
     if (!metrics->collided && sim.InCollision()) {
       metrics->collided = true;
@@ -160,7 +168,8 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
     metrics->stage_time_ms.push_back(ms);
     metrics->fallback_stages += report.fallback ? 1 : 0;
     metrics->infeasible_stages += report.infeasible ? 1 : 0;
-    metrics->max_violation = std::max(metrics->max_violation, report.max_violation);
+    metrics->max_violation =
+        std::max(metrics->max_violation, report.max_violation);
 
     // Closed-loop cost at the observed true state.
     const EgoState x = sim.TrueEgo();
@@ -185,7 +194,8 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       }
       double loss = -std::numeric_limits<double>::infinity();
       for (const Agent& a : sim.agents()) {
-        loss = std::max(loss, r * r - (x.head<2>() - a.state().head<2>()).squaredNorm());
+        loss = std::max(
+            loss, r * r - (x.head<2>() - a.state().head<2>()).squaredNorm());
       }
       j["safety_loss"] = std::isfinite(loss) ? loss : 0.0;
       j["stage_time_ms"] = ms;

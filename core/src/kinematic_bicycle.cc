@@ -6,13 +6,15 @@ namespace riskmpc {
 
 bool KinematicBicycleParams::IsValid(std::string* error) const {
   if (!(ts > 0.0) || !std::isfinite(ts)) {
-    if (error) *error = "KinematicBicycleParams.ts must be > 0, got " +
-                        std::to_string(ts);
+    if (error)
+      *error =
+          "KinematicBicycleParams.ts must be > 0, got " + std::to_string(ts);
     return false;
   }
   if (!(length > 0.0) || !std::isfinite(length)) {
-    if (error) *error = "KinematicBicycleParams.length must be > 0, got " +
-                        std::to_string(length);
+    if (error)
+      *error = "KinematicBicycleParams.length must be > 0, got " +
+               std::to_string(length);
     return false;
   }
   return true;
@@ -27,7 +29,7 @@ bool KinematicBicycleModel::Evaluate(const double* xu, double* next,
   const double phi = xu[kPhi], v = xu[kV], delta = xu[kStateDim + kSteer];
   const double t = std::tan(delta);
   const double beta = std::atan(0.5 * t);
-  const double dt_ddelta = 1.0 + t * t;                      // sec^2
+  const double dt_ddelta = 1.0 + t * t;  // sec^2
   const double dbeta_ddelta = 0.5 * dt_ddelta / (1.0 + 0.25 * t * t);
   const double c = std::cos(phi + beta), s = std::sin(phi + beta);
   const double cb = std::cos(beta), sb = std::sin(beta);

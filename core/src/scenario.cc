@@ -35,10 +35,12 @@ Polyline RouteSpec::Build(std::mt19937_64& rng, double resolution) const {
       const double angle = seg.angle_deg.Sample(rng) * M_PI / 180.0;
       const double sign = angle >= 0.0 ? 1.0 : -1.0;
       // Centre to the left (positive angle) or right of the heading.
-      const Point2 centre = p + sign * radius * Point2(-std::sin(h), std::cos(h));
+      const Point2 centre =
+          p + sign * radius * Point2(-std::sin(h), std::cos(h));
       const double a0 = std::atan2(p.y() - centre.y(), p.x() - centre.x());
       const int n = std::max(
-          2, static_cast<int>(std::ceil(std::abs(angle) * radius / resolution)));
+          2,
+          static_cast<int>(std::ceil(std::abs(angle) * radius / resolution)));
       for (int i = 1; i <= n; ++i) {
         const double a = a0 + angle * i / n;
         pts.push_back(centre + radius * Point2(std::cos(a), std::sin(a)));
@@ -79,8 +81,10 @@ bool Scenario::IsValid(std::string* error) const {
   };
   if (!(ts > 0.0)) return fail("ts must be > 0");
   if (steps < 1) return fail("steps must be >= 1");
-  if (!(ego.reference_speed >= 0.0)) return fail("ego.reference.speed must be >= 0");
-  if (!(ego.waypoint_spacing > 0.0)) return fail("ego.reference.spacing must be > 0");
+  if (!(ego.reference_speed >= 0.0))
+    return fail("ego.reference.speed must be >= 0");
+  if (!(ego.waypoint_spacing > 0.0))
+    return fail("ego.reference.spacing must be > 0");
   if (ego.path.segments.empty()) return fail("ego.reference.route is empty");
   if (!(road.left_limit > road.right_limit)) {
     return fail("road.lateral_limits: right limit must be below the left");
@@ -89,7 +93,8 @@ bool Scenario::IsValid(std::string* error) const {
     if (!(a.length > 0.0 && a.width > 0.0)) {
       return fail("agent '" + a.name + "': length and width must be > 0");
     }
-    if (a.route.segments.empty()) return fail("agent '" + a.name + "': empty route");
+    if (a.route.segments.empty())
+      return fail("agent '" + a.name + "': empty route");
   }
   return true;
 }
@@ -110,7 +115,8 @@ class Reader {
                          const std::string& what) const {
     std::ostringstream os;
     os << source_;
-    if (node.IsDefined() && node.Mark().line >= 0) os << ":" << node.Mark().line + 1;
+    if (node.IsDefined() && node.Mark().line >= 0)
+      os << ":" << node.Mark().line + 1;
     os << ": " << (path.empty() ? "" : "key '" + path + "': ") << what;
     throw ParseError{os.str()};
   }
@@ -197,7 +203,8 @@ class Reader {
   RandomValue Random(const YAML::Node& map, const std::string& path,
                      const char* key, double fallback) const {
     const YAML::Node n = map[key];
-    return n.IsDefined() ? Random(n, Join(path, key)) : RandomValue::Fixed(fallback);
+    return n.IsDefined() ? Random(n, Join(path, key))
+                         : RandomValue::Fixed(fallback);
   }
 
   RouteSpec Route(const YAML::Node& parent, const std::string& path,
@@ -219,14 +226,16 @@ class Reader {
       if (item["straight"]) {
         seg.type = RouteSegment::Type::kStraight;
         seg.length = Random(item["straight"], ipath + ".straight");
-        if (!(seg.length.low > 0.0)) Fail(item, ipath + ".straight", "must be > 0");
+        if (!(seg.length.low > 0.0))
+          Fail(item, ipath + ".straight", "must be > 0");
       } else if (item["arc"]) {
         const YAML::Node a = item["arc"];
         const std::string apath = ipath + ".arc";
         Keys(a, apath, {"radius", "angle_deg"});
         seg.type = RouteSegment::Type::kArc;
         seg.radius = Random(Required(a, apath, "radius"), apath + ".radius");
-        seg.angle_deg = Random(Required(a, apath, "angle_deg"), apath + ".angle_deg");
+        seg.angle_deg =
+            Random(Required(a, apath, "angle_deg"), apath + ".angle_deg");
         if (!(seg.radius.low > 0.0)) Fail(a, apath + ".radius", "must be > 0");
       } else {
         const YAML::Node a = item["lane_change"];
@@ -245,8 +254,9 @@ class Reader {
   Scenario Parse(const YAML::Node& root) const {
     Scenario s;
     s.source = source_;
-    Keys(root, "", {"name", "description", "ts", "steps", "safety_radius",
-                    "observation_noise_std", "ego", "road", "agents"});
+    Keys(root, "",
+         {"name", "description", "ts", "steps", "safety_radius",
+          "observation_noise_std", "ego", "road", "agents"});
     s.name = String(root, "", "name", "");
     if (s.name.empty()) Fail(root, "name", "missing");
     s.description = String(root, "", "description", "");
@@ -259,11 +269,13 @@ class Reader {
     }
     s.observation_noise_std = Number(root, "", "observation_noise_std", 0.0);
     if (s.observation_noise_std < 0.0) {
-      Fail(root["observation_noise_std"], "observation_noise_std", "must be >= 0");
+      Fail(root["observation_noise_std"], "observation_noise_std",
+           "must be >= 0");
     }
 
     const YAML::Node ego = Required(root, "", "ego");
-    Keys(ego, "ego", {"start", "heading_deg", "speed", "length", "width", "reference"});
+    Keys(ego, "ego",
+         {"start", "heading_deg", "speed", "length", "width", "reference"});
     const Point2 p0 = Point(Required(ego, "ego", "start"), "ego.start");
     const double h0 = Number(ego, "ego", "heading_deg", 0.0);
     s.ego.start = EgoState(p0.x(), p0.y(), h0 * M_PI / 180.0,
@@ -291,7 +303,8 @@ class Reader {
         s.road.right_limit = Number(lim[0], "road.lateral_limits[0]");
         s.road.left_limit = Number(lim[1], "road.lateral_limits[1]");
         if (!(s.road.left_limit > s.road.right_limit)) {
-          Fail(lim, "road.lateral_limits", "right limit must be below the left");
+          Fail(lim, "road.lateral_limits",
+               "right limit must be below the left");
         }
       }
       const YAML::Node lines = road["lines"];
@@ -304,7 +317,8 @@ class Reader {
           }
           std::vector<Point2> pts;
           for (size_t j = 0; j < lines[i].size(); ++j) {
-            pts.push_back(Point(lines[i][j], lp + "[" + std::to_string(j) + "]"));
+            pts.push_back(
+                Point(lines[i][j], lp + "[" + std::to_string(j) + "]"));
           }
           s.road.lines.push_back(pts);
         }
@@ -317,21 +331,25 @@ class Reader {
       for (size_t i = 0; i < agents.size(); ++i) {
         const YAML::Node a = agents[i];
         const std::string ap = "agents[" + std::to_string(i) + "]";
-        Keys(a, ap, {"name", "kind", "length", "width", "start", "heading_deg",
-                     "route", "speed", "speed_noise", "speed_windows",
-                     "start_time", "start_offset", "accel_limit"});
+        Keys(a, ap,
+             {"name", "kind", "length", "width", "start", "heading_deg",
+              "route", "speed", "speed_noise", "speed_windows", "start_time",
+              "start_offset", "accel_limit"});
         AgentSpec spec;
         spec.name = String(a, ap, "name", "agent" + std::to_string(i));
         spec.kind = String(a, ap, "kind", "car");
         if (spec.kind != "car" && spec.kind != "pedestrian") {
-          Fail(a["kind"], ap + ".kind", "must be car or pedestrian, got '" + spec.kind + "'");
+          Fail(a["kind"], ap + ".kind",
+               "must be car or pedestrian, got '" + spec.kind + "'");
         }
-        spec.length = Positive(a, ap, "length", spec.kind == "car" ? 4.69 : 0.6);
+        spec.length =
+            Positive(a, ap, "length", spec.kind == "car" ? 4.69 : 0.6);
         spec.width = Positive(a, ap, "width", spec.kind == "car" ? 1.85 : 0.6);
         spec.route = Route(a, ap, Required(a, ap, "start"),
                            Number(a, ap, "heading_deg", 0.0));
         spec.speed = Random(Required(a, ap, "speed"), ap + ".speed");
-        if (spec.speed.low < 0.0) Fail(a["speed"], ap + ".speed", "must be >= 0");
+        if (spec.speed.low < 0.0)
+          Fail(a["speed"], ap + ".speed", "must be >= 0");
         const YAML::Node noise = a["speed_noise"];
         if (noise.IsDefined()) {
           Keys(noise, ap + ".speed_noise", {"std", "tau"});
@@ -339,13 +357,16 @@ class Reader {
           if (spec.speed_noise_std < 0.0) {
             Fail(noise["std"], ap + ".speed_noise.std", "must be >= 0");
           }
-          spec.speed_noise_tau = Positive(noise, ap + ".speed_noise", "tau", 1.0);
+          spec.speed_noise_tau =
+              Positive(noise, ap + ".speed_noise", "tau", 1.0);
         }
         const YAML::Node win = a["speed_windows"];
         if (win.IsDefined()) {
-          if (!win.IsSequence()) Fail(win, ap + ".speed_windows", "expected a list");
+          if (!win.IsSequence())
+            Fail(win, ap + ".speed_windows", "expected a list");
           for (size_t j = 0; j < win.size(); ++j) {
-            const std::string wp = ap + ".speed_windows[" + std::to_string(j) + "]";
+            const std::string wp =
+                ap + ".speed_windows[" + std::to_string(j) + "]";
             Keys(win[j], wp, {"from", "to", "speed"});
             SpeedWindow w{Number(Required(win[j], wp, "from"), wp + ".from"),
                           Number(Required(win[j], wp, "to"), wp + ".to"),
@@ -415,7 +436,8 @@ std::string ScenarioDirectory() {
   // <prefix>/share/riskmpc/scenarios.
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const fs::path rel = exe.parent_path().parent_path() / "share" / "riskmpc" / "scenarios";
+    const fs::path rel =
+        exe.parent_path().parent_path() / "share" / "riskmpc" / "scenarios";
     if (fs::is_directory(rel, ec)) return rel.string();
   }
   return RISKMPC_INSTALL_SCENARIO_DIR;
@@ -436,15 +458,17 @@ std::vector<std::string> ShippedScenarioNames() {
 
 std::optional<Scenario> LoadScenario(const std::string& name_or_path,
                                      std::string* error) {
-  const std::string path = LooksLikePath(name_or_path)
-                               ? name_or_path
-                               : ScenarioDirectory() + "/" + name_or_path + ".yaml";
+  const std::string path =
+      LooksLikePath(name_or_path)
+          ? name_or_path
+          : ScenarioDirectory() + "/" + name_or_path + ".yaml";
   std::ifstream in(path);
   if (!in) {
     if (error) {
-      *error = LooksLikePath(name_or_path)
-                   ? "cannot open scenario file '" + path + "'"
-                   : "unknown scenario '" + name_or_path + "' (no " + path + ")";
+      *error =
+          LooksLikePath(name_or_path)
+              ? "cannot open scenario file '" + path + "'"
+              : "unknown scenario '" + name_or_path + "' (no " + path + ")";
     }
     return std::nullopt;
   }
@@ -508,8 +532,12 @@ std::string ScenarioToYaml(const Scenario& s) {
   out << YAML::Key << "ts" << YAML::Value << s.ts;
   out << YAML::Key << "steps" << YAML::Value << s.steps;
   out << YAML::Key << "safety_radius" << YAML::Value;
-  if (s.safety_radius > 0.0) out << s.safety_radius; else out << "auto";
-  out << YAML::Key << "observation_noise_std" << YAML::Value << s.observation_noise_std;
+  if (s.safety_radius > 0.0)
+    out << s.safety_radius;
+  else
+    out << "auto";
+  out << YAML::Key << "observation_noise_std" << YAML::Value
+      << s.observation_noise_std;
   out << YAML::Key << "ego" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "start" << YAML::Value;
   EmitPoint(out, s.ego.start.head<2>());
@@ -524,7 +552,8 @@ std::string ScenarioToYaml(const Scenario& s) {
   out << YAML::EndMap << YAML::EndMap;
   out << YAML::Key << "road" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "lateral_limits" << YAML::Value << YAML::Flow
-      << YAML::BeginSeq << s.road.right_limit << s.road.left_limit << YAML::EndSeq;
+      << YAML::BeginSeq << s.road.right_limit << s.road.left_limit
+      << YAML::EndSeq;
   if (!s.road.lines.empty()) {
     out << YAML::Key << "lines" << YAML::Value << YAML::BeginSeq;
     for (const auto& line : s.road.lines) {
@@ -548,15 +577,16 @@ std::string ScenarioToYaml(const Scenario& s) {
     EmitRoute(out, a.route);
     out << YAML::Key << "speed" << YAML::Value;
     EmitRandom(out, a.speed);
-    out << YAML::Key << "speed_noise" << YAML::Value << YAML::Flow << YAML::BeginMap
-        << YAML::Key << "std" << YAML::Value << a.speed_noise_std << YAML::Key
-        << "tau" << YAML::Value << a.speed_noise_tau << YAML::EndMap;
+    out << YAML::Key << "speed_noise" << YAML::Value << YAML::Flow
+        << YAML::BeginMap << YAML::Key << "std" << YAML::Value
+        << a.speed_noise_std << YAML::Key << "tau" << YAML::Value
+        << a.speed_noise_tau << YAML::EndMap;
     if (!a.speed_windows.empty()) {
       out << YAML::Key << "speed_windows" << YAML::Value << YAML::BeginSeq;
       for (const SpeedWindow& w : a.speed_windows) {
-        out << YAML::Flow << YAML::BeginMap << YAML::Key << "from" << YAML::Value
-            << w.from << YAML::Key << "to" << YAML::Value << w.to << YAML::Key
-            << "speed" << YAML::Value << w.speed << YAML::EndMap;
+        out << YAML::Flow << YAML::BeginMap << YAML::Key << "from"
+            << YAML::Value << w.from << YAML::Key << "to" << YAML::Value << w.to
+            << YAML::Key << "speed" << YAML::Value << w.speed << YAML::EndMap;
       }
       out << YAML::EndSeq;
     }

@@ -30,8 +30,7 @@ VehiclePlantParams WithBody(VehiclePlantParams p, const Scenario& s) {
 
 }  // namespace
 
-Agent::Agent(const AgentSpec& spec, uint64_t seed)
-    : spec_(spec), rng_(seed) {
+Agent::Agent(const AgentSpec& spec, uint64_t seed) : spec_(spec), rng_(seed) {
   route_ = spec_.route.Build(rng_);
   nominal_speed_ = spec_.speed.Sample(rng_);
   start_time_ = spec_.start_time.Sample(rng_);
@@ -51,7 +50,8 @@ double Agent::TargetSpeed(double time) const {
 void Agent::Step(double time, double dt) {
   // Ornstein-Uhlenbeck speed noise with stationary std speed_noise_std.
   const double a = std::exp(-dt / spec_.speed_noise_tau);
-  noise_ = a * noise_ + spec_.speed_noise_std * std::sqrt(1.0 - a * a) * Gaussian(rng_);
+  noise_ = a * noise_ +
+           spec_.speed_noise_std * std::sqrt(1.0 - a * a) * Gaussian(rng_);
   const double target = TargetSpeed(time);
   const double wanted = target > 0.0 ? std::max(0.0, target + noise_) : 0.0;
   const double dv = std::clamp(wanted - speed_, -spec_.accel_limit * dt,
@@ -73,7 +73,8 @@ OrientedBox Agent::box() const {
 
 Simulator::Simulator(const Scenario& scenario, uint64_t seed,
                      VehiclePlantParams plant)
-    : scenario_(scenario), plant_(WithBody(plant, scenario)),
+    : scenario_(scenario),
+      plant_(WithBody(plant, scenario)),
       noise_rng_(Mix(seed, 0)) {
   plant_.Reset(scenario_.ego.start);
   for (size_t i = 0; i < scenario_.agents.size(); ++i) {

@@ -18,19 +18,25 @@ bool VehiclePlantParams::IsValid(std::string* error) const {
     return false;
   };
   const std::pair<const char*, double> positive[] = {
-      {"mass", mass},           {"yaw_inertia", yaw_inertia},
-      {"lf", lf},               {"lr", lr},
+      {"mass", mass},
+      {"yaw_inertia", yaw_inertia},
+      {"lf", lf},
+      {"lr", lr},
       {"cornering_front", cornering_front},
       {"cornering_rear", cornering_rear},
-      {"friction", friction},   {"accel_lag", accel_lag},
-      {"max_steer", max_steer}, {"max_accel", max_accel},
-      {"substep", substep},     {"length", length},
+      {"friction", friction},
+      {"accel_lag", accel_lag},
+      {"max_steer", max_steer},
+      {"max_accel", max_accel},
+      {"substep", substep},
+      {"length", length},
       {"width", width}};
   for (const auto& [name, v] : positive) {
     if (!(v > 0.0) || !std::isfinite(v)) return fail(name, v);
   }
   if (!(blend_high > blend_low) || blend_low < 0.0) {
-    if (error) *error = "VehiclePlantParams.blend_high must exceed blend_low >= 0";
+    if (error)
+      *error = "VehiclePlantParams.blend_high must exceed blend_low >= 0";
     return false;
   }
   return true;
@@ -99,7 +105,8 @@ void VehiclePlant::Step(const Input& u_in, double dt) {
   if (!u.allFinite()) u = Input(-params_.max_accel, 0.0);
   u[kAccel] = std::clamp(u[kAccel], -params_.max_accel, params_.max_accel);
   u[kSteer] = std::clamp(u[kSteer], -params_.max_steer, params_.max_steer);
-  const int n = std::max(1, static_cast<int>(std::ceil(dt / params_.substep - 1e-9)));
+  const int n =
+      std::max(1, static_cast<int>(std::ceil(dt / params_.substep - 1e-9)));
   const double h = dt / n;
   for (int i = 0; i < n; ++i) {
     const FullState k1 = Derivative(state_, u);

@@ -19,8 +19,8 @@ bool LossSamples::IsValid(std::string* error) const {
   if (values.size() == 0) return fail("no samples");
   if (mean_weights.size() != values.size() ||
       cov_weights.size() != values.size()) {
-    return fail("weights have " + std::to_string(mean_weights.size()) + " and " +
-                std::to_string(cov_weights.size()) + " entries for " +
+    return fail("weights have " + std::to_string(mean_weights.size()) +
+                " and " + std::to_string(cov_weights.size()) + " entries for " +
                 std::to_string(values.size()) + " samples");
   }
   if (center < 0 || center >= values.size()) {

@@ -47,7 +47,8 @@ std::vector<std::string> PresetNames() {
   return names;
 }
 
-bool ParseMethod(const std::string& text, MethodSpec* spec, std::string* error) {
+bool ParseMethod(const std::string& text, MethodSpec* spec,
+                 std::string* error) {
   *spec = MethodSpec();
   spec->name = text;
   if (text == "path-follower") {
@@ -68,8 +69,9 @@ bool ParseMethod(const std::string& text, MethodSpec* spec, std::string* error) 
       spec->learning = p.learning;
       spec->solver = solver;
       if (!Known(NlpSolverNames(), solver)) {
-        if (error) *error = "unknown solver '" + solver + "' in method '" + text +
-                            "'; known: " + Join(NlpSolverNames());
+        if (error)
+          *error = "unknown solver '" + solver + "' in method '" + text +
+                   "'; known: " + Join(NlpSolverNames());
         return false;
       }
       return true;
@@ -82,7 +84,8 @@ bool ParseMethod(const std::string& text, MethodSpec* spec, std::string* error) 
   if (parts.size() != 3) {
     if (error) {
       *error = "unknown method '" + text + "'; a method is a preset (" +
-               Join(PresetNames()) + ", optionally preset@solver) or "
+               Join(PresetNames()) +
+               ", optionally preset@solver) or "
                "propagation/risk/solver";
     }
     return false;

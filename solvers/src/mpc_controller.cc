@@ -40,10 +40,12 @@ bool MpcController::Options::IsValid(std::string* error) const {
     if (error) *error = "MpcController::Options." + m;
     return false;
   };
-  if (window < 2) return fail("window (M) must be >= 2, got " + std::to_string(window));
+  if (window < 2)
+    return fail("window (M) must be >= 2, got " + std::to_string(window));
   if (refit_every < 0) return fail("refit_every must be >= 0");
   if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
-  if (fallback_plan_stages < 0) return fail("fallback_plan_stages must be >= 0");
+  if (fallback_plan_stages < 0)
+    return fail("fallback_plan_stages must be >= 0");
   if (!propagator.IsValid(error) || !risk_options.IsValid(error) ||
       !solver_options.IsValid(error) || !problem.IsValid(error) ||
       !nominal.IsValid(error) || !ego_gp.IsValid(error) ||
@@ -66,7 +68,8 @@ bool MpcController::Reset(const Scenario& scenario, std::string* error) {
   if (std::abs(scenario.ts - options_.nominal.ts) > 1e-12) {
     if (error) {
       *error = "scenario ts " + std::to_string(scenario.ts) +
-               " differs from the nominal model's " + std::to_string(options_.nominal.ts);
+               " differs from the nominal model's " +
+               std::to_string(options_.nominal.ts);
     }
     return false;
   }
@@ -76,7 +79,8 @@ bool MpcController::Reset(const Scenario& scenario, std::string* error) {
     return false;
   }
   loss_ = std::make_unique<SafetyLoss>(scenario.SafetyRadius());
-  propagator_ = CreatePropagator(options_.propagation, options_.propagator, error);
+  propagator_ =
+      CreatePropagator(options_.propagation, options_.propagator, error);
   if (!propagator_) return false;
   // The nominal MPC (Vanilla-MPC, and Algorithm 1 before the window fills)
   // propagates the nominal model alone: every propagator is exact there;
@@ -90,11 +94,11 @@ bool MpcController::Reset(const Scenario& scenario, std::string* error) {
   solver_ = CreateNlpSolver(options_.solver, options_.solver_options, error);
   if (!solver_) return false;
   MpcProblemOptions po = options_.problem;
-  po.lane_constraints = po.lane_constraints &&
-                        scenario.road.left_limit < 1e8 &&
+  po.lane_constraints = po.lane_constraints && scenario.road.left_limit < 1e8 &&
                         scenario.road.right_limit > -1e8;
   problem_ = std::make_unique<MpcProblem>(*propagator_, *risk_, po);
-  nominal_problem_ = std::make_unique<MpcProblem>(*nominal_propagator_, *nominal_risk_, po);
+  nominal_problem_ =
+      std::make_unique<MpcProblem>(*nominal_propagator_, *nominal_risk_, po);
 
   GpResidualModel::Options ego = options_.ego_gp;
   ego.gp.window_size = options_.window;
@@ -163,7 +167,8 @@ void MpcController::Learn(const std::vector<Observation>& history,
       o.gp.window_size = M;
       obstacle_gps_[j] = std::make_unique<GpTransitionModel>(o);
       learning_active_ = false;
-      if (report) report->message += "obstacle " + std::to_string(j) + " jumped; ";
+      if (report)
+        report->message += "obstacle " + std::to_string(j) + " jumped; ";
       continue;
     }
     ObstacleState target = increments ? ObstacleState(b - a) : b;
@@ -177,9 +182,11 @@ void MpcController::Learn(const std::vector<Observation>& history,
     }
   }
 
-  const bool full = static_cast<int>(ego_inputs_.size()) == M &&
-                    std::all_of(obs_inputs_.begin(), obs_inputs_.end(),
-                                [M](const auto& d) { return static_cast<int>(d.size()) == M; });
+  const bool full =
+      static_cast<int>(ego_inputs_.size()) == M &&
+      std::all_of(obs_inputs_.begin(), obs_inputs_.end(), [M](const auto& d) {
+        return static_cast<int>(d.size()) == M;
+      });
   if (!full) return;
 
   auto fit_all = [&](bool learn_hyper) {
@@ -204,7 +211,8 @@ void MpcController::Learn(const std::vector<Observation>& history,
         d.targets.row(i) = obs_targets_[j][i].transpose();
       }
       if (!obstacle_gps_[j]->Fit(d, learn_hyper, &r)) {
-        if (report) report->message += "obstacle GP fit failed: " + r.message + "; ";
+        if (report)
+          report->message += "obstacle GP fit failed: " + r.message + "; ";
         return false;
       }
     }
@@ -212,7 +220,8 @@ void MpcController::Learn(const std::vector<Observation>& history,
   };
 
   ++stages_since_fit_;
-  const bool refit = options_.refit_every > 0 && stages_since_fit_ >= options_.refit_every;
+  const bool refit =
+      options_.refit_every > 0 && stages_since_fit_ >= options_.refit_every;
   if (!learning_active_ || refit) {
     // First fill (or a scheduled refit): learn the hyperparameters.
     learning_active_ = fit_all(true);
@@ -229,7 +238,9 @@ void MpcController::Learn(const std::vector<Observation>& history,
   }
   if (!ok) {
     // Fall back to a full refit at the current hyperparameters.
-    if (report) report->message += "window update failed (" + r.message + "), refitting; ";
+    if (report)
+      report->message +=
+          "window update failed (" + r.message + "), refitting; ";
     learning_active_ = fit_all(false);
   }
 }
@@ -264,11 +275,14 @@ bool MpcController::ForecastObstacles(const Observation& obs, bool learned,
 Input MpcController::Fallback(const Observation& obs, StageReport* report) {
   report->fallback = true;
   const int K = options_.problem.horizon;
-  const Input prev = obs.last_input.allFinite() ? obs.last_input : Input::Zero();
-  if (have_plan_ && plan_age_ + 1 < std::min(K, options_.fallback_plan_stages + 1)) {
+  const Input prev =
+      obs.last_input.allFinite() ? obs.last_input : Input::Zero();
+  if (have_plan_ &&
+      plan_age_ + 1 < std::min(K, options_.fallback_plan_stages + 1)) {
     ++plan_age_;
     const Input u(plan_controls_(plan_age_, 0), plan_controls_(plan_age_, 1));
-    report->message += "fallback: previous plan, stage " + std::to_string(plan_age_);
+    report->message +=
+        "fallback: previous plan, stage " + std::to_string(plan_age_);
     return options_.problem.limits.Clamp(u, prev);
   }
   have_plan_ = false;
@@ -316,10 +330,9 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   for (int k = 0; k <= K; ++k) {
     // The corridor is linearised at the previous plan's means (shifted), or
     // at the reference before there is a plan.
-    const Eigen::Vector2d at =
-        static_cast<int>(last_means_.size()) == K + 1
-            ? last_means_[std::min(k + 1, K)].head<2>()
-            : stage.reference[k].head<2>();
+    const Eigen::Vector2d at = static_cast<int>(last_means_.size()) == K + 1
+                                   ? last_means_[std::min(k + 1, K)].head<2>()
+                                   : stage.reference[k].head<2>();
     const Polyline::Projection p = reference_->path().Project(at);
     stage.lane_centres[k] = p.point;
     stage.lane_normals[k] = reference_->NormalAt(p.s);
@@ -348,12 +361,14 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   // Re-evaluate at the returned plan for its violation, risk and means.
   std::vector<double> c(problem.NumConstraints());
   Eigen::VectorXd r(problem.NumResiduals());
-  const bool evaluated = z.allFinite() &&
-                         problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
+  const bool evaluated =
+      z.allFinite() &&
+      problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
   double violation = 0.0;
   for (double ci : c) violation = std::max(violation, ci);
   report->max_violation = evaluated ? violation : summary.max_violation;
-  const bool usable = evaluated && summary.termination != SolverTermination::kFailed &&
+  const bool usable = evaluated &&
+                      summary.termination != SolverTermination::kFailed &&
                       violation <= options_.accept_violation;
   report->infeasible = evaluated && violation > options_.accept_violation;
 
@@ -393,8 +408,9 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     }
     report->predicted_obstacles.push_back(po);
   }
-  report->solve_time_s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - t0).count();
+  report->solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
   return u;
 }
 

@@ -10,7 +10,8 @@ bool MpcProblemOptions::IsValid(std::string* error) const {
     if (error) *error = "MpcProblemOptions." + m;
     return false;
   };
-  if (horizon < 1) return fail("horizon must be >= 1, got " + std::to_string(horizon));
+  if (horizon < 1)
+    return fail("horizon must be >= 1, got " + std::to_string(horizon));
   if ((q_diag.array() < 0.0).any() || !q_diag.allFinite()) {
     return fail("q_diag entries must be finite and >= 0");
   }
@@ -42,17 +43,22 @@ bool MpcProblem::SetStage(const MpcStage& stage, std::string* error) {
   for (const EgoState& p : stage.reference) {
     if (!p.allFinite()) return fail("non-finite reference state");
   }
-  if (!stage.propagation.x0.allFinite()) return fail("non-finite initial state");
-  if (!stage.previous_input.allFinite()) return fail("non-finite previous input");
-  if (stage.propagation.nominal == nullptr || stage.propagation.loss == nullptr) {
+  if (!stage.propagation.x0.allFinite())
+    return fail("non-finite initial state");
+  if (!stage.previous_input.allFinite())
+    return fail("non-finite previous input");
+  if (stage.propagation.nominal == nullptr ||
+      stage.propagation.loss == nullptr) {
     return fail("nominal model and loss are required");
   }
   if (stage.propagation.horizon != K) {
-    return fail("propagation horizon " + std::to_string(stage.propagation.horizon) +
+    return fail("propagation horizon " +
+                std::to_string(stage.propagation.horizon) +
                 " differs from the MPC horizon " + std::to_string(K));
   }
   for (const ObstacleForecast& f : stage.propagation.obstacles) {
-    if (f.horizon() < K) return fail("obstacle forecast shorter than the horizon");
+    if (f.horizon() < K)
+      return fail("obstacle forecast shorter than the horizon");
     for (const ObstacleState& m : f.means) {
       if (!m.allFinite()) return fail("non-finite obstacle forecast");
     }
@@ -147,7 +153,8 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
                           double* constraint_jacobian) const {
   const int K = options_.horizon;
   const int n = NumVariables();
-  const bool jac = residual_jacobian != nullptr || constraint_jacobian != nullptr;
+  const bool jac =
+      residual_jacobian != nullptr || constraint_jacobian != nullptr;
   if (!Propagate(z, jac)) return false;
   const std::vector<StagePrediction>& st = propagation_.stages;
   if (static_cast<int>(st.size()) != K + 1) return false;
@@ -185,7 +192,8 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
     if (options_.expected_cost) {
       for (int k = 1; k <= K; ++k) {
         double tr = 0.0;
-        for (int i = 0; i < 4; ++i) tr += options_.q_diag[i] * st[k].covariance(i, i);
+        for (int i = 0; i < 4; ++i)
+          tr += options_.q_diag[i] * st[k].covariance(i, i);
         const double r = std::sqrt(std::max(tr, 0.0) + 1e-12);
         if (residuals) residuals[row] = r;
         if (residual_jacobian && st[k].covariance_jacobian.rows() == 16) {
@@ -221,7 +229,8 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
     if (options_.lane_constraints) {
       for (int k = 1; k <= K; ++k) {
         const Eigen::Vector2d& nk = stage_.lane_normals[k];
-        const double lat = nk.dot(st[k].mean.head<2>() - stage_.lane_centres[k]);
+        const double lat =
+            nk.dot(st[k].mean.head<2>() - stage_.lane_centres[k]);
         if (constraints) {
           constraints[row] = lat - stage_.left_limit;
           constraints[row + 1] = stage_.right_limit - lat;

@@ -92,8 +92,8 @@ TEST(Scenario, BadValuesAreRejectedByName) {
   std::string error;
   EXPECT_FALSE(ParseScenario(Minimal("    length: -2\n"), "f", &error));
   EXPECT_NE(error.find("agents[0].length"), std::string::npos) << error;
-  EXPECT_FALSE(ParseScenario(
-      Minimal("    start_time: {uniform: [3, 1]}\n"), "f", &error));
+  EXPECT_FALSE(ParseScenario(Minimal("    start_time: {uniform: [3, 1]}\n"),
+                             "f", &error));
   EXPECT_NE(error.find("high is below low"), std::string::npos) << error;
   EXPECT_FALSE(ParseScenario(Minimal("    kind: bicycle\n"), "f", &error));
   EXPECT_NE(error.find("kind"), std::string::npos) << error;

@@ -58,7 +58,8 @@ TEST(VehiclePlant, DiffersFromTheNominalModelItIsControlledWith) {
   EXPECT_GT(r / KinematicYawRate(5.0, 0.1, 4.611), 1.4);
 }
 
-TEST(VehiclePlant, FollowsAccelerationWithAFirstOrderLagAndStopsWithoutReversing) {
+TEST(VehiclePlant,
+     FollowsAccelerationWithAFirstOrderLagAndStopsWithoutReversing) {
   VehiclePlant plant;
   plant.Reset(EgoState(0, 0, 0, 2.0));
   plant.Step(Input(-3.0, 0.0), 0.1);

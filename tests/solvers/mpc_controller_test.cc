@@ -46,8 +46,8 @@ TEST_P(PresetSmokeTest, RunsAHundredStepsWithinTheLimitsAndWithoutCollision) {
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperMethods, PresetSmokeTest,
-                         ::testing::Values("vanilla-mpc", "mean-mpc", "cvar-mpc",
-                                           "dr-ut-mpc"),
+                         ::testing::Values("vanilla-mpc", "mean-mpc",
+                                           "cvar-mpc", "dr-ut-mpc"),
                          [](const auto& info) {
                            std::string n = info.param;
                            for (char& c : n) c = (c == '-') ? '_' : c;
@@ -70,7 +70,8 @@ TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
   const Input u = controller->Compute(history, &report);
   EXPECT_TRUE(report.fallback);
   EXPECT_TRUE(report.infeasible);
-  EXPECT_NE(report.message.find("fallback"), std::string::npos) << report.message;
+  EXPECT_NE(report.message.find("fallback"), std::string::npos)
+      << report.message;
   // No plan yet: the fallback brakes, within the limits.
   EXPECT_DOUBLE_EQ(u[kAccel], -3.0);
   EXPECT_TRUE(std::isfinite(u[kSteer]));
@@ -100,7 +101,8 @@ TEST(Methods, ParsesPresetsCombinationsAndRejectsUnknownParts) {
   EXPECT_EQ(spec.propagation, "ut");
   EXPECT_EQ(spec.risk, "dr_cvar_bound");
   EXPECT_TRUE(spec.learning);
-  ASSERT_TRUE(ParseMethod("montecarlo/cvar_empirical/ceres_penalty", &spec, &error))
+  ASSERT_TRUE(
+      ParseMethod("montecarlo/cvar_empirical/ceres_penalty", &spec, &error))
       << error;
   EXPECT_EQ(spec.solver, "ceres_penalty");
   EXPECT_FALSE(ParseMethod("ut/no_such_risk/ceres_al", &spec, &error));

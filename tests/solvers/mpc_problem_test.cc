@@ -108,29 +108,36 @@ TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
   const int n = problem.NumVariables(), nr = problem.NumResiduals(),
             nc = problem.NumConstraints();
   Eigen::VectorXd z(n);
-  for (int i = 0; i < n; ++i) z[i] = (i % 2 == 0) ? 0.3 * std::sin(i) : 0.02 * std::cos(i);
+  for (int i = 0; i < n; ++i)
+    z[i] = (i % 2 == 0) ? 0.3 * std::sin(i) : 0.02 * std::cos(i);
   RowMatrix jr(nr, n), jc(nc, n);
   Eigen::VectorXd r(nr), c(nc);
-  ASSERT_TRUE(problem.Evaluate(z.data(), r.data(), jr.data(), c.data(), jc.data()));
+  ASSERT_TRUE(
+      problem.Evaluate(z.data(), r.data(), jr.data(), c.data(), jc.data()));
   const double h = 1e-6;
   for (int j = 0; j < n; ++j) {
     Eigen::VectorXd zp = z, zm = z, rp(nr), rm(nr), cp(nc), cm(nc);
     zp[j] += h;
     zm[j] -= h;
-    ASSERT_TRUE(problem.Evaluate(zp.data(), rp.data(), nullptr, cp.data(), nullptr));
-    ASSERT_TRUE(problem.Evaluate(zm.data(), rm.data(), nullptr, cm.data(), nullptr));
+    ASSERT_TRUE(
+        problem.Evaluate(zp.data(), rp.data(), nullptr, cp.data(), nullptr));
+    ASSERT_TRUE(
+        problem.Evaluate(zm.data(), rm.data(), nullptr, cm.data(), nullptr));
     const Eigen::VectorXd dr = (rp - rm) / (2 * h), dc = (cp - cm) / (2 * h);
     for (int i = 0; i < nr; ++i) {
-      EXPECT_NEAR(jr(i, j), dr[i], 1e-5 * (1 + std::abs(dr[i]))) << "r" << i << " z" << j;
+      EXPECT_NEAR(jr(i, j), dr[i], 1e-5 * (1 + std::abs(dr[i])))
+          << "r" << i << " z" << j;
     }
     for (int i = 0; i < nc; ++i) {
-      EXPECT_NEAR(jc(i, j), dc[i], 1e-4 * (1 + std::abs(dc[i]))) << "c" << i << " z" << j;
+      EXPECT_NEAR(jc(i, j), dc[i], 1e-4 * (1 + std::abs(dc[i])))
+          << "c" << i << " z" << j;
     }
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllPropagators, MpcProblemTest,
-                         ::testing::Values("ut", "linearization", "montecarlo"));
+                         ::testing::Values("ut", "linearization",
+                                           "montecarlo"));
 
 TEST(MpcProblem, SteeringStaysWithinItsLimitsForAnyDecisionVector) {
   std::string error;
@@ -219,7 +226,8 @@ TEST(MpcProblem, CeresAlAndIpoptAgreeOnAnInstanceWithAnObstacle) {
   };
   EXPECT_LE(violation(z_al), 1e-4) << s_al.BriefReport();
   EXPECT_LE(violation(z_ip), 1e-4) << s_ip.BriefReport();
-  EXPECT_NEAR(c_al, c_ip, 0.01 * c_ip) << s_al.BriefReport() << "\n" << s_ip.BriefReport();
+  EXPECT_NEAR(c_al, c_ip, 0.01 * c_ip) << s_al.BriefReport() << "\n"
+                                       << s_ip.BriefReport();
   // The constraint is active: without it the cost would be lower.
   auto free_in = MakeInstance(false, true);
   MpcProblem free_problem(*prop, *risk, Options());
@@ -229,7 +237,8 @@ TEST(MpcProblem, CeresAlAndIpoptAgreeOnAnInstanceWithAnObstacle) {
   EXPECT_LT(SolveCost("ipopt", free_problem, &z_free, &s_free), 0.9 * c_ip);
   // The penalty solver reports the violation of the point it returns
   // (from a cold start at rho = 1e4 it need not have converged).
-  EXPECT_NEAR(s_pen.max_violation, violation(z_pen), 1e-9) << s_pen.BriefReport();
+  EXPECT_NEAR(s_pen.max_violation, violation(z_pen), 1e-9)
+      << s_pen.BriefReport();
   EXPECT_TRUE(std::isfinite(c_pen));
 }
 #endif
@@ -249,8 +258,8 @@ TEST(MpcProblem, WarmStartFromTheShiftedSolutionLowersIterations) {
   SolverWarmStart warm;
   const SolverSummary cold = solver->Solve(problem, z.data(), &warm);
   const SolverSummary hot = solver->Solve(problem, z.data(), &warm);
-  EXPECT_LT(hot.iterations, cold.iterations)
-      << cold.BriefReport() << "\n" << hot.BriefReport();
+  EXPECT_LT(hot.iterations, cold.iterations) << cold.BriefReport() << "\n"
+                                             << hot.BriefReport();
 }
 
 }  // namespace

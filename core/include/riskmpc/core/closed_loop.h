@@ -26,9 +26,9 @@ namespace riskmpc {
 
 struct RunOptions {
   uint64_t seed = 0;
-  int steps = -1;                 // -1: the scenario's length
+  int steps = -1;                  // -1: the scenario's length
   bool stop_on_collision = false;  // the paper's runs end at a collision
-  std::string trajectory_path;    // JSON lines per step; empty: none
+  std::string trajectory_path;     // JSON lines per step; empty: none
   InputLimits limits;
   Eigen::Vector4d q_diag = Eigen::Vector4d(1.0, 1.0, 0.0, 0.2);
   Eigen::Vector2d r_diag = Eigen::Vector2d(1.5, 3.0);
@@ -49,7 +49,7 @@ struct RunMetrics {
   std::vector<double> stage_time_ms;
   int fallback_stages = 0;
   int infeasible_stages = 0;
-  int replaced_controls = 0;  // non-finite or out-of-limit outputs replaced
+  int replaced_controls = 0;   // non-finite or out-of-limit outputs replaced
   double max_violation = 0.0;  // max over stages of solver violations
   std::string Summary() const;
 };

@@ -29,18 +29,18 @@ struct PredictedObstacle {
 };
 
 struct StageReport {
-  double solve_time_s = 0.0;     // controller wall time for this stage
+  double solve_time_s = 0.0;  // controller wall time for this stage
   int iterations = 0;
-  int evaluations = 0;           // model evaluations (propagations) by the solve
-  std::string termination;       // solver termination, or "none"
-  double max_violation = 0.0;    // of the solved problem's constraints
-  bool fallback = false;         // the fallback control was applied
-  bool infeasible = false;       // the solve ended infeasible
-  bool learning = false;         // learned models were used this stage
+  int evaluations = 0;         // model evaluations (propagations) by the solve
+  std::string termination;     // solver termination, or "none"
+  double max_violation = 0.0;  // of the solved problem's constraints
+  bool fallback = false;       // the fallback control was applied
+  bool infeasible = false;     // the solve ended infeasible
+  bool learning = false;       // learned models were used this stage
   std::string message;
-  std::vector<EgoState> predicted_ego;          // means, k = 0..K
+  std::vector<EgoState> predicted_ego;  // means, k = 0..K
   std::vector<PredictedObstacle> predicted_obstacles;
-  std::vector<double> predicted_risk;           // rho_k, k = 1..K
+  std::vector<double> predicted_risk;  // rho_k, k = 1..K
 };
 
 class Controller {

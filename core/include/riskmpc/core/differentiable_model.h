@@ -2,10 +2,11 @@
 // Jacobian in double: the boundary between run-time plugins and autodiff.
 //
 // Any templated functor `bool operator()(const T* x, T* y) const` becomes a
-// DifferentiableModel through AutoDiffModel (the way ceres::AutoDiffCostFunction
-// wraps a functor), and any DifferentiableModel can be called from Jet code
-// through ModelToFunctor (the way ceres::CostFunctionToFunctor does): evaluate
-// in double, then apply the chain rule to the Jets.
+// DifferentiableModel through AutoDiffModel (the way
+// ceres::AutoDiffCostFunction wraps a functor), and any DifferentiableModel can
+// be called from Jet code through ModelToFunctor (the way
+// ceres::CostFunctionToFunctor does): evaluate in double, then apply the chain
+// rule to the Jets.
 //
 //   struct Square {
 //     template <typename T> bool operator()(const T* x, T* y) const {

@@ -40,7 +40,9 @@ class Polyline {
   explicit Polyline(std::vector<Point2> points);
 
   bool empty() const { return points_.size() < 2; }
-  double length() const { return cumulative_.empty() ? 0.0 : cumulative_.back(); }
+  double length() const {
+    return cumulative_.empty() ? 0.0 : cumulative_.back();
+  }
   const std::vector<Point2>& points() const { return points_; }
 
   // Point and unit tangent at arc length s (clamped to the ends; beyond the

@@ -24,8 +24,8 @@
 namespace riskmpc {
 
 struct KinematicBicycleParams {
-  double ts = 0.1;          // sampling time [s]
-  double length = 4.611;    // car length L [m] (paper Sec. V-A)
+  double ts = 0.1;        // sampling time [s]
+  double length = 4.611;  // car length L [m] (paper Sec. V-A)
   bool IsValid(std::string* error) const;
 };
 
@@ -43,8 +43,8 @@ struct KinematicBicycle {
     const T v = x[kV];
     next[kX] = x[kX] + T(params.ts) * v * cos(x[kPhi] + beta);
     next[kY] = x[kY] + T(params.ts) * v * sin(x[kPhi] + beta);
-    next[kPhi] = x[kPhi] + T(params.ts) * v * tan_delta * cos(beta) /
-                               T(params.length);
+    next[kPhi] =
+        x[kPhi] + T(params.ts) * v * tan_delta * cos(beta) / T(params.length);
     next[kV] = v + T(params.ts) * u[kAccel];
     return true;
   }

@@ -4,7 +4,8 @@
 //   using RiskRegistry = riskmpc::Registry<RiskMeasure, RiskMeasure::Options>;
 //   RiskRegistry::Register("mean", [](const auto& o) {
 //     return std::make_unique<MeanRisk>(o); });
-//   std::unique_ptr<RiskMeasure> m = RiskRegistry::Create("mean", options, &err);
+//   std::unique_ptr<RiskMeasure> m = RiskRegistry::Create("mean", options,
+//   &err);
 #ifndef RISKMPC_CORE_REGISTRY_H_
 #define RISKMPC_CORE_REGISTRY_H_
 
@@ -31,8 +32,7 @@ class Registry {
   // Returns null and fills *error (naming the unknown name and listing the
   // known ones) when the name is not registered.
   static std::unique_ptr<Base> Create(const std::string& name,
-                                      const Args&... args,
-                                      std::string* error) {
+                                      const Args&... args, std::string* error) {
     Factory factory;
     {
       std::lock_guard<std::mutex> lock(Mutex());

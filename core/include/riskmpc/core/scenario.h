@@ -51,8 +51,8 @@ struct RouteSpec {
 
 // A stretch of time in which an agent targets another speed.
 struct SpeedWindow {
-  double from = 0.0;  // [s]
-  double to = 0.0;    // [s]
+  double from = 0.0;   // [s]
+  double to = 0.0;     // [s]
   double speed = 0.0;  // [m/s]
 };
 
@@ -62,7 +62,7 @@ struct AgentSpec {
   double length = 4.69;
   double width = 1.85;
   RouteSpec route;
-  RandomValue speed;            // nominal speed along the route [m/s]
+  RandomValue speed;             // nominal speed along the route [m/s]
   double speed_noise_std = 0.0;  // stationary std of the speed noise [m/s]
   double speed_noise_tau = 1.0;  // its correlation time [s]
   std::vector<SpeedWindow> speed_windows;
@@ -75,9 +75,9 @@ struct EgoSpec {
   EgoState start = EgoState::Zero();
   double length = 4.69;
   double width = 1.85;
-  RouteSpec path;                  // reference path (lane centre)
-  double reference_speed = 5.0;    // [m/s]
-  double waypoint_spacing = 0.5;   // [m]
+  RouteSpec path;                 // reference path (lane centre)
+  double reference_speed = 5.0;   // [m/s]
+  double waypoint_spacing = 0.5;  // [m]
 };
 
 struct RoadSpec {

@@ -39,9 +39,9 @@ struct VehiclePlantParams {
   double drag_area = 0.51;           // Cd * A [m^2]
   double air_density = 1.2;          // [kg/m^3]
   double rolling_resistance = 0.012;
-  double accel_lag = 0.25;           // first-order lag of acceleration [s]
-  double max_steer = 1.22;           // actuator limit [rad]
-  double max_accel = 3.0;            // actuator limit [m/s^2]
+  double accel_lag = 0.25;  // first-order lag of acceleration [s]
+  double max_steer = 1.22;  // actuator limit [rad]
+  double max_accel = 3.0;   // actuator limit [m/s^2]
   double blend_low = 1.0;   // below this speed: kinematic [m/s]
   double blend_high = 3.0;  // above this speed: dynamic [m/s]
   double substep = 0.01;    // RK4 step [s]

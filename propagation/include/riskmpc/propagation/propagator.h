@@ -12,8 +12,8 @@
 //                                       &error);
 //   riskmpc::PropagationProblem problem = ...;
 //   riskmpc::Propagation out;
-//   ut->Propagate(problem, controls, /*with_sensitivities=*/true, &out, &error);
-//   double l0 = out.stages[3].losses[0].values[0];
+//   ut->Propagate(problem, controls, /*with_sensitivities=*/true, &out,
+//   &error); double l0 = out.stages[3].losses[0].values[0];
 #ifndef RISKMPC_PROPAGATION_PROPAGATOR_H_
 #define RISKMPC_PROPAGATION_PROPAGATOR_H_
 

@@ -44,9 +44,9 @@ class MpcController final : public Controller {
     std::string propagation = "ut";
     std::string risk = "dr_cvar_bound";
     std::string solver = "ceres_al";
-    bool learning = true;   // false: nominal model only (Vanilla-MPC)
-    int window = 50;        // M, transitions in the GP windows
-    int refit_every = 0;    // re-learn hyperparameters every N stages; 0: once
+    bool learning = true;  // false: nominal model only (Vanilla-MPC)
+    int window = 50;       // M, transitions in the GP windows
+    int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
     // A plan whose constraint violation is at most this is applied [m^2 of
     // safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m.
     double accept_violation = 0.05;
@@ -103,9 +103,9 @@ class MpcController final : public Controller {
   bool learning_active_ = false;
   int stages_since_fit_ = 0;
 
-  Eigen::VectorXd z_;           // last plan (decision variables)
-  bool have_plan_ = false;      // z_ was accepted
-  int plan_age_ = 0;            // stages since the plan was accepted
+  Eigen::VectorXd z_;       // last plan (decision variables)
+  bool have_plan_ = false;  // z_ was accepted
+  int plan_age_ = 0;        // stages since the plan was accepted
   Eigen::MatrixX2d plan_controls_;
   SolverWarmStart warm_;
   std::vector<EgoState> last_means_;

@@ -13,9 +13,9 @@
 //               right <= n_k^T (mu_k - c_k) <= left   (lane limits on the mean)
 //
 //   riskmpc::MpcProblem problem(*propagator, *risk, options);
-//   problem.SetStage(stage);                 // x0, models, forecasts, reference
-//   solver->Solve(problem, z.data(), &warm);
-//   riskmpc::Input u0 = problem.FirstInput(z.data());
+//   problem.SetStage(stage);                 // x0, models, forecasts,
+//   reference solver->Solve(problem, z.data(), &warm); riskmpc::Input u0 =
+//   problem.FirstInput(z.data());
 #ifndef RISKMPC_SOLVERS_MPC_PROBLEM_H_
 #define RISKMPC_SOLVERS_MPC_PROBLEM_H_
 
@@ -32,7 +32,7 @@
 namespace riskmpc {
 
 struct MpcProblemOptions {
-  int horizon = 30;                                      // K
+  int horizon = 30;                                        // K
   Eigen::Vector4d q_diag = Eigen::Vector4d(1, 1, 0, 0.2);  // paper's Q
   Eigen::Vector2d r_diag = Eigen::Vector2d(1.5, 3.0);      // paper's R
   bool expected_cost = false;  // add tr(Q Sigma_k), as the paper's code does
@@ -43,8 +43,8 @@ struct MpcProblemOptions {
 
 // Everything that changes from one control step to the next.
 struct MpcStage {
-  PropagationProblem propagation;    // x0, models, loss, obstacle forecasts
-  std::vector<EgoState> reference;   // p_k, k = 0..K
+  PropagationProblem propagation;   // x0, models, loss, obstacle forecasts
+  std::vector<EgoState> reference;  // p_k, k = 0..K
   Input previous_input = Input::Zero();
   // Lane limits as a linearised corridor: centre point c_k and unit left
   // normal n_k per stage k = 0..K, and the allowed offsets.

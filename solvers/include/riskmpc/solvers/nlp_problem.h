@@ -9,7 +9,8 @@
 //   class MyProblem : public riskmpc::NlpProblem { ... };
 //   MyProblem problem;
 //   std::string error;
-//   auto solver = riskmpc::CreateNlpSolver("ipopt", riskmpc::NlpSolverOptions(),
+//   auto solver = riskmpc::CreateNlpSolver("ipopt",
+//   riskmpc::NlpSolverOptions(),
 //                                          &error);
 //   std::vector<double> z(problem.NumVariables(), 0.0);
 //   riskmpc::SolverSummary summary = solver->Solve(problem, z.data(), nullptr);
