@@ -114,7 +114,7 @@ def main():
         f"Machine: {os.cpu_count()} cores, {cpu}; shared with other work while measured,",
         "so the ratios (measured in the same run) mean more than the absolute times.",
         f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
-        "(medians of the repetitions, wall time).",
+        "(each figure is the mean over a benchmark run's iterations, the median over repetitions; wall time).",
         "",
         "## Targets",
         "",
@@ -130,7 +130,7 @@ def main():
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
         "",
-        "| preset | median per step |",
+        "| preset | mean per step (median of the repetitions) |",
         "|---|---|",
     ]
     for m in ["vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty", "dr-ut-mpc@ipopt"]:
