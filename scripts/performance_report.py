@@ -54,6 +54,8 @@ def main():
     ap.add_argument("--out", default="docs/performance.md")
     ap.add_argument("--min_time", default="0.2")
     ap.add_argument("--repetitions", type=int, default=3)
+    ap.add_argument("--notes", default="docs/performance_notes.md",
+                    help="markdown appended after the tables (the profile's findings)")
     args = ap.parse_args()
     b = os.path.join(args.build, "bench")
     raw = {}
@@ -145,6 +147,9 @@ def main():
     for n in sorted(k for k in med if k.startswith("BM_Gp") or k.startswith("BM_Sparse")):
         lines.append(f"| `{n}` | {us(med[n])} |")
     lines.append("")
+    if args.notes and os.path.exists(args.notes):
+        with open(args.notes) as f:
+            lines.append(f.read())
     with open(args.out, "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))
