@@ -6,7 +6,9 @@ set(RISKMPC_SOLVERS_SOURCES
   src/nlp_evaluator.cc
   src/ceres_penalized_solve.cc
   src/ceres_penalty_solver.cc
-  src/ceres_al_solver.cc)
+  src/ceres_al_solver.cc
+  src/dense_qp.cc
+  src/sqp_solver.cc)
 if(RISKMPC_WITH_IPOPT)
   list(APPEND RISKMPC_SOLVERS_SOURCES src/ipopt_solver.cc)
 endif()

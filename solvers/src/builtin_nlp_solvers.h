@@ -13,6 +13,7 @@ namespace internal {
 std::unique_ptr<NlpSolver> NewCeresPenaltySolver(
     const NlpSolverOptions& options);
 std::unique_ptr<NlpSolver> NewCeresAlSolver(const NlpSolverOptions& options);
+std::unique_ptr<NlpSolver> NewSqpSolver(const NlpSolverOptions& options);
 #ifdef RISKMPC_WITH_IPOPT
 std::unique_ptr<NlpSolver> NewIpoptSolver(const NlpSolverOptions& options);
 #endif

@@ -177,20 +177,9 @@ class CeresAlSolver final : public NlpSolver {
   bool Stationary(NlpEvaluator* evaluator, const double* z,
                   const Eigen::VectorXd& lambda) const {
     const NlpEvaluator::Point* p = evaluator->Evaluate(z, true);
-    if (p == nullptr) return false;
-    const Eigen::VectorXd objective_gradient =
-        p->residual_jacobian.transpose() * p->residuals;
-    Eigen::VectorXd g = objective_gradient;
-    if (lambda.size() > 0) g += p->constraint_jacobian.transpose() * lambda;
-    double worst = 0.0;
-    for (int i = 0; i < g.size(); ++i) {
-      const bool at_lower = z[i] <= evaluator->lower()[i] && g[i] > 0.0;
-      const bool at_upper = z[i] >= evaluator->upper()[i] && g[i] < 0.0;
-      if (!at_lower && !at_upper) worst = std::max(worst, std::abs(g[i]));
-    }
-    const double scale =
-        std::max(1.0, objective_gradient.lpNorm<Eigen::Infinity>());
-    return worst <= options_.al_stationarity_tolerance * scale;
+    return p != nullptr && RelativeStationarity(*p, lambda, evaluator->lower(),
+                                                evaluator->upper()) <=
+                               options_.al_stationarity_tolerance;
   }
 
   // Fills cost and violation at z; kFailed if z cannot be evaluated.

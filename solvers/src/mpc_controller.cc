@@ -32,6 +32,10 @@ NlpSolverOptions MpcController::Options::DefaultSolverOptions() {
   // at the cap is applied.
   o.max_iterations = 20;
   o.max_time_seconds = 2.0;  // a safety net: the iteration cap binds
+  // sqp: a relative decrease of 1e-6 of a tracking cost is far below what
+  // the next stage's re-solve changes; the Gauss-Newton tail is not worth
+  // its iterations in the loop.
+  o.sqp_decrease_tolerance = 1e-6;
   return o;
 }
 

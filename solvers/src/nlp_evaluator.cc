@@ -120,6 +120,26 @@ bool FillSummaryAt(NlpEvaluator* evaluator, const double* z,
   return true;
 }
 
+double RelativeStationarity(const NlpEvaluator::Point& p,
+                            const Eigen::VectorXd& lambda,
+                            const Eigen::VectorXd& lower,
+                            const Eigen::VectorXd& upper) {
+  const Eigen::VectorXd objective_gradient =
+      p.residual_jacobian.transpose() * p.residuals;
+  Eigen::VectorXd g = objective_gradient;
+  if (lambda.size() > 0)
+    g.noalias() += p.constraint_jacobian.transpose() * lambda;
+  double worst = 0.0;
+  for (int i = 0; i < g.size(); ++i) {
+    const bool at_lower = p.z[i] <= lower[i] && g[i] > 0.0;
+    const bool at_upper = p.z[i] >= upper[i] && g[i] < 0.0;
+    if (!at_lower && !at_upper) worst = std::max(worst, std::abs(g[i]));
+  }
+  const double scale =
+      std::max(1.0, objective_gradient.lpNorm<Eigen::Infinity>());
+  return worst / scale;
+}
+
 void FinishFailed(NlpEvaluator* evaluator, const std::string& message,
                   double* z, SolverSummary* summary) {
   summary->termination = SolverTermination::kFailed;

@@ -103,6 +103,15 @@ class WallTimer {
 bool FillSummaryAt(NlpEvaluator* evaluator, const double* z,
                    SolverSummary* summary);
 
+// Largest component of the projected Lagrangian gradient J^T r + C^T lambda
+// at p (a component pushing against an active bound does not count),
+// relative to max(1, ||J^T r||_inf): small at a KKT point. Needs p's
+// Jacobians.
+double RelativeStationarity(const NlpEvaluator::Point& p,
+                            const Eigen::VectorXd& lambda,
+                            const Eigen::VectorXd& lower,
+                            const Eigen::VectorXd& upper);
+
 // Ends a failed solve: writes the best point seen (or the projected warm
 // start, already in z) to z and fills the summary as kFailed.
 void FinishFailed(NlpEvaluator* evaluator, const std::string& message,

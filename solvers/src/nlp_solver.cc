@@ -17,6 +17,7 @@ void RegisterBuiltins() {
   std::call_once(once, [] {
     SolverRegistry::Register("ceres_penalty", internal::NewCeresPenaltySolver);
     SolverRegistry::Register("ceres_al", internal::NewCeresAlSolver);
+    SolverRegistry::Register("sqp", internal::NewSqpSolver);
 #ifdef RISKMPC_WITH_IPOPT
     SolverRegistry::Register("ipopt", internal::NewIpoptSolver);
 #endif
@@ -93,6 +94,30 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
   if (!(al_stationarity_tolerance > 0.0)) {
     return fail("al_stationarity_tolerance must be > 0, got " +
                 number(al_stationarity_tolerance));
+  }
+  if (!(sqp_elastic_weight > 0.0) || !std::isfinite(sqp_elastic_weight)) {
+    return fail("sqp_elastic_weight must be finite and > 0, got " +
+                number(sqp_elastic_weight));
+  }
+  if (!(sqp_step_tolerance >= 0.0)) {
+    return fail("sqp_step_tolerance must be >= 0, got " +
+                number(sqp_step_tolerance));
+  }
+  if (!(sqp_stationarity_tolerance > 0.0)) {
+    return fail("sqp_stationarity_tolerance must be > 0, got " +
+                number(sqp_stationarity_tolerance));
+  }
+  if (!(sqp_decrease_tolerance >= 0.0)) {
+    return fail("sqp_decrease_tolerance must be >= 0, got " +
+                number(sqp_decrease_tolerance));
+  }
+  if (!(sqp_regularization >= 0.0) || !std::isfinite(sqp_regularization)) {
+    return fail("sqp_regularization must be finite and >= 0, got " +
+                number(sqp_regularization));
+  }
+  if (sqp_max_qp_iterations < 1) {
+    return fail("sqp_max_qp_iterations must be >= 1, got " +
+                std::to_string(sqp_max_qp_iterations));
   }
   if (!(ipopt_tolerance > 0.0)) {
     return fail("ipopt_tolerance must be > 0, got " + number(ipopt_tolerance));

@@ -278,7 +278,7 @@ std::unique_ptr<NlpSolver> MakeSolver(
 
 // The solvers that enforce constraints exactly (to constraint_tolerance).
 std::vector<std::string> ExactSolverNames() {
-  std::vector<std::string> names = {"ceres_al"};
+  std::vector<std::string> names = {"ceres_al", "sqp"};
 #ifdef RISKMPC_WITH_IPOPT
   names.push_back("ipopt");
 #endif
@@ -523,12 +523,14 @@ INSTANTIATE_TEST_SUITE_P(ExactSolvers, ExactNlpSolverTest,
                          [](const auto& info) { return info.param; });
 
 #ifdef RISKMPC_WITH_IPOPT
-// IPOPT's optimum is the reference for the augmented Lagrangian.
-TEST(CeresAlSolver, AgreesWithIpoptOnTheDiskRosenbrock) {
+// IPOPT's optimum is the reference for the augmented Lagrangian and SQP.
+class AgreesWithIpopt : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AgreesWithIpopt, OnTheDiskRosenbrock) {
   DiskRosenbrock problem;
   double costs[2];
   int k = 0;
-  for (const char* name : {"ceres_al", "ipopt"}) {
+  for (const std::string& name : {GetParam(), std::string("ipopt")}) {
     auto solver = MakeSolver(name);
     ASSERT_NE(solver, nullptr);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(2);
@@ -541,13 +543,13 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheDiskRosenbrock) {
   EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
 
-TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
+TEST_P(AgreesWithIpopt, OnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
   NlpSolverOptions options = TestOptions();
   options.max_iterations = 500;
   double costs[2];
   int k = 0;
-  for (const char* name : {"ceres_al", "ipopt"}) {
+  for (const std::string& name : {GetParam(), std::string("ipopt")}) {
     auto solver = MakeSolver(name, options);
     ASSERT_NE(solver, nullptr);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
@@ -560,6 +562,10 @@ TEST(CeresAlSolver, AgreesWithIpoptOnTheObstacleMpc) {
   }
   EXPECT_NEAR(costs[0], costs[1], 0.01 * costs[1]);
 }
+
+INSTANTIATE_TEST_SUITE_P(LocalSolvers, AgreesWithIpopt,
+                         ::testing::Values("ceres_al", "sqp"),
+                         [](const auto& info) { return info.param; });
 
 // The alternative Ceres and IPOPT configurations reach the same optimum.
 TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {

@@ -1,7 +1,9 @@
 // The solver plugin family: each solves an NlpProblem from a warm start and
 // returns a Summary, the way ceres::Solve does. Built-ins: "ceres_penalty"
 // (quadratic penalty in one Ceres solve), "ceres_al" (augmented Lagrangian
-// around Ceres) and "ipopt" (interior point, when built with IPOPT); see
+// around Ceres), "sqp" (Gauss-Newton SQP with an interior-point QP; a
+// real-time iteration at max_iterations = 1 or 2) and "ipopt" (interior
+// point, when built with IPOPT); see
 // docs/solvers.md.
 //
 //   riskmpc::NlpSolverOptions options;        // documented defaults
@@ -52,6 +54,22 @@ struct NlpSolverOptions {
   // ceres_al: converged also needs the projected Lagrangian gradient below
   // this times max(1, ||J^T r||_inf).
   double al_stationarity_tolerance = 1e-3;
+  // sqp: weight of the l1 elastic slacks of each QP; raised to 10x the
+  // largest warm-start multiplier. Above the optimal multipliers the QP step
+  // is the exact one whenever the linearised constraints can be met.
+  double sqp_elastic_weight = 1e4;
+  // sqp: converged when feasible and the QP step is below this (inf-norm),
+  double sqp_step_tolerance = 1e-8;
+  // sqp: or when the projected Lagrangian gradient is below this times
+  // max(1, ||J^T r||_inf) with complementarity to constraint_tolerance.
+  double sqp_stationarity_tolerance = 1e-6;
+  // sqp: or when feasible and the predicted merit decrease of the next step
+  // is below this times (1 + cost).
+  double sqp_decrease_tolerance = 1e-10;
+  // sqp: J^T J + this * max(1, max diag) I keeps the QP strictly convex.
+  double sqp_regularization = 1e-10;
+  // sqp: interior-point iterations per QP.
+  int sqp_max_qp_iterations = 60;
   // ipopt: the "tol" option (scaled NLP error at convergence).
   double ipopt_tolerance = 1e-8;
   // ipopt: "gauss-newton" (J^T J of the objective, no constraint

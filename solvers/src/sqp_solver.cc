@@ -1,0 +1,282 @@
+// sqp: sequential quadratic programming with the Gauss-Newton Hessian, the
+// scheme of real-time MPC codes such as acados. Each iteration evaluates the
+// residuals, constraints and their Jacobians once, solves
+//
+//   min_d 1/2 ||r + J d||^2   s.t.  c + C d <= s,  s >= 0,  z + d in the box,
+//
+// (the l1-elastic QP of dense_qp.h, always feasible) and takes the step that
+// decreases the exact l1 merit 1/2||r||^2 + nu sum max(0, c_i) (Armijo
+// backtracking, nu above the QP multipliers). One evaluation with Jacobians
+// per iteration is what makes it cheap: the augmented Lagrangian spends many
+// more on inner trust-region iterations. With max_iterations = 1 or 2 and a
+// shifted warm start it is a real-time iteration.
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "builtin_nlp_solvers.h"
+#include "dense_qp.h"
+#include "nlp_evaluator.h"
+
+namespace riskmpc {
+namespace internal {
+namespace {
+
+// Armijo sufficient-decrease fraction and the number of step halvings.
+constexpr double kArmijo = 1e-4;
+constexpr int kMaxBacktracks = 10;
+
+double PositivePartSum(const Eigen::VectorXd& c) {
+  return c.size() > 0 ? c.cwiseMax(0.0).sum() : 0.0;
+}
+
+// A positive multiplier needs an active constraint: max_i min(y_i, -c_i).
+double Complementarity(const Eigen::VectorXd& c, const Eigen::VectorXd& y) {
+  double worst = 0.0;
+  for (int i = 0; i < c.size(); ++i) {
+    worst = std::max(worst, std::min(y[i], -c[i]));
+  }
+  return worst;
+}
+
+class SqpSolver final : public NlpSolver {
+ public:
+  explicit SqpSolver(const NlpSolverOptions& options) : options_(options) {}
+
+  std::string name() const override { return "sqp"; }
+
+  SolverSummary Solve(const NlpProblem& problem, double* z,
+                      SolverWarmStart* warm) const override {
+    WallTimer timer;
+    SolverSummary summary;
+    NlpEvaluator evaluator(problem, options_.constraint_tolerance);
+    std::string error;
+    if (!evaluator.Validate(&error)) {
+      summary.message = error;
+      return summary;
+    }
+    evaluator.Project(z);
+    const int m = evaluator.num_constraints();
+    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+    double nu = 0.0;
+    if (warm != nullptr) {
+      if (warm->multipliers.size() == m && warm->multipliers.allFinite()) {
+        lambda = warm->multipliers.cwiseMax(0.0);
+      }
+      if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
+        nu = warm->penalty;
+      }
+    }
+    try {
+      Run(&evaluator, z, &lambda, &nu, &summary, timer);
+    } catch (const std::exception& e) {
+      FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
+                   &summary);
+    }
+    if (warm != nullptr && summary.termination != SolverTermination::kFailed) {
+      warm->multipliers = lambda;
+      warm->penalty = nu;
+    }
+    summary.outer_iterations = summary.iterations > 0 ? 1 : 0;
+    summary.message +=
+        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
+    summary.time_seconds = timer.Seconds();
+    return summary;
+  }
+
+ private:
+  void Run(NlpEvaluator* evaluator, double* z_ptr, Eigen::VectorXd* lambda,
+           double* nu, SolverSummary* summary, const WallTimer& timer) const {
+    const int n = evaluator->num_variables();
+    const double tol = options_.constraint_tolerance;
+    Eigen::Map<Eigen::VectorXd> z(z_ptr, n);
+    DenseQp::Options qp_options;
+    qp_options.max_iterations = options_.sqp_max_qp_iterations;
+    DenseQp qp(qp_options);
+    Eigen::MatrixXd H(n, n);
+    Eigen::VectorXd gradient, trial(n);
+    RowMajorMatrix C;
+    Eigen::VectorXd c;
+
+    const NlpEvaluator::Point* p = evaluator->Evaluate(z_ptr, true);
+    if (p == nullptr) {
+      FinishFailed(evaluator, "the starting point cannot be evaluated", z_ptr,
+                   summary);
+      return;
+    }
+    for (int iteration = 0;; ++iteration) {
+      // Gauss-Newton model and linearised constraints at z.
+      H.setZero();
+      H.selfadjointView<Eigen::Lower>().rankUpdate(
+          p->residual_jacobian.transpose());
+      const double shift = options_.sqp_regularization *
+                           std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
+      H.diagonal().array() += shift;
+      gradient.noalias() = p->residual_jacobian.transpose() * p->residuals;
+      c = p->constraints;
+      C = p->constraint_jacobian;
+      const double cost = p->cost;
+      const double violation = p->violation;
+      if (iteration >= options_.max_iterations ||
+          timer.Seconds() >= options_.max_time_seconds) {
+        const bool kkt = violation <= tol &&
+                         Complementarity(c, *lambda) <= tol &&
+                         RelativeStationarity(*p, *lambda, evaluator->lower(),
+                                              evaluator->upper()) <=
+                             options_.sqp_stationarity_tolerance;
+        summary->termination = kkt ? SolverTermination::kConverged
+                               : iteration >= options_.max_iterations
+                                   ? SolverTermination::kMaxIterations
+                                   : SolverTermination::kMaxTime;
+        Finish(evaluator, z_ptr, summary,
+               iteration >= options_.max_iterations
+                   ? "max_iterations reached"
+                   : "max_time_seconds reached");
+        return;
+      }
+      const double elastic =
+          std::max(options_.sqp_elastic_weight,
+                   10.0 * (lambda->size() > 0 ? lambda->maxCoeff() : 0.0));
+      const DenseQp::Result qp_result =
+          qp.Solve(H, gradient, C, -c, evaluator->lower() - z,
+                   evaluator->upper() - z, elastic);
+      if (!qp_result.ok) {
+        summary->termination = violation > tol
+                                   ? SolverTermination::kInfeasible
+                                   : SolverTermination::kMaxIterations;
+        Finish(evaluator, z_ptr, summary, qp_result.message);
+        return;
+      }
+      // Copies: a second-order correction re-uses the QP's buffers.
+      const Eigen::VectorXd d = qp.x();
+      const Eigen::VectorXd y = qp.multipliers();
+
+      // Converged: feasible, and the QP step or the KKT residual vanishes.
+      const double step = d.size() > 0 ? d.lpNorm<Eigen::Infinity>() : 0.0;
+      if (violation <= tol && (step <= options_.sqp_step_tolerance ||
+                               (Complementarity(c, y) <= tol &&
+                                RelativeStationarity(*p, y, evaluator->lower(),
+                                                     evaluator->upper()) <=
+                                    options_.sqp_stationarity_tolerance))) {
+        *lambda = y;
+        summary->termination = SolverTermination::kConverged;
+        Finish(evaluator, z_ptr, summary, "converged");
+        return;
+      }
+
+      // l1 merit: nu above the multipliers makes the QP step a descent
+      // direction; it never decreases within a solve.
+      const double y_max = y.size() > 0 ? y.maxCoeff() : 0.0;
+      *nu = std::max(*nu, 1.1 * y_max + 1e-8);
+      const double merit = cost + *nu * PositivePartSum(c);
+      Eigen::VectorXd linearised = c;
+      if (c.size() > 0) linearised.noalias() += C * d;
+      const double slope =
+          std::min(gradient.dot(d) +
+                       *nu * (PositivePartSum(linearised) - PositivePartSum(c)),
+                   0.0);
+      // Converged in value: feasible and the model promises no relative
+      // decrease worth another iteration (the Gauss-Newton tail is linear).
+      if (violation <= tol &&
+          -slope <= options_.sqp_decrease_tolerance * (1.0 + cost)) {
+        *lambda = y;
+        summary->termination = SolverTermination::kConverged;
+        Finish(evaluator, z_ptr, summary, "converged (predicted decrease)");
+        return;
+      }
+      double alpha = 1.0;
+      bool accepted = false;
+      double best_merit = merit;
+      Eigen::VectorXd best_trial;
+      double best_alpha = 0.0;
+      auto try_point = [&](const Eigen::VectorXd& point, double a) {
+        const NlpEvaluator::Point* q = evaluator->Evaluate(point.data(), false);
+        if (q == nullptr) return false;
+        const double trial_merit =
+            q->cost + *nu * PositivePartSum(q->constraints);
+        if (trial_merit < best_merit) {
+          best_merit = trial_merit;
+          best_trial = point;
+          best_alpha = a;
+        }
+        return trial_merit <= merit + kArmijo * a * slope;
+      };
+      for (int k = 0; k <= kMaxBacktracks; ++k, alpha *= 0.5) {
+        trial = z + alpha * d;
+        evaluator->Project(trial.data());
+        if (try_point(trial, alpha)) {
+          accepted = true;
+          break;
+        }
+        if (k == 0 && c.size() > 0) {
+          // Second-order correction: the constraint curvature that the
+          // Gauss-Newton model ignores (sqrt of a loss variance, say) can
+          // make every multiple of d increase the merit; re-solving with
+          // the constraint values at z + d bends the step back onto them.
+          const NlpEvaluator::Point* q =
+              evaluator->Evaluate(trial.data(), false);
+          if (q != nullptr) {
+            const Eigen::VectorXd corrected_b = C * d - q->constraints;
+            if (qp.Solve(H, gradient, C, corrected_b, evaluator->lower() - z,
+                         evaluator->upper() - z, elastic)
+                    .ok) {
+              Eigen::VectorXd soc = z + qp.x();
+              evaluator->Project(soc.data());
+              if (try_point(soc, 1.0)) {
+                trial = soc;
+                accepted = true;
+                break;
+              }
+            }
+          }
+        }
+      }
+      if (!accepted && best_alpha > 0.0) {
+        // No sufficient decrease, but a decrease: take it rather than stop.
+        trial = best_trial;
+        alpha = best_alpha;
+        accepted = true;
+      }
+      if (!accepted) {
+        summary->termination = violation > tol
+                                   ? SolverTermination::kInfeasible
+                                   : SolverTermination::kMaxIterations;
+        Finish(evaluator, z_ptr, summary,
+               "line search found no decrease of the merit function");
+        return;
+      }
+      z = trial;
+      *lambda += alpha * (y - *lambda);
+      summary->iterations = iteration + 1;
+      p = evaluator->Evaluate(z_ptr, true);
+      if (p == nullptr) {
+        FinishFailed(evaluator, "accepted point cannot be re-evaluated", z_ptr,
+                     summary);
+        return;
+      }
+    }
+  }
+
+  void Finish(NlpEvaluator* evaluator, double* z, SolverSummary* summary,
+              const std::string& message) const {
+    if (!FillSummaryAt(evaluator, z, summary)) {
+      FinishFailed(evaluator, "returned point cannot be evaluated", z, summary);
+      return;
+    }
+    summary->message = message;
+  }
+
+  const NlpSolverOptions options_;
+};
+
+}  // namespace
+
+std::unique_ptr<NlpSolver> NewSqpSolver(const NlpSolverOptions& options) {
+  return std::make_unique<SqpSolver>(options);
+}
+
+}  // namespace internal
+}  // namespace riskmpc

@@ -1,0 +1,142 @@
+// The interior-point QP of the sqp solver against closed forms and the KKT
+// conditions, which identify the optimum of a strictly convex QP.
+#include "dense_qp.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <limits>
+
+namespace riskmpc {
+namespace internal {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Eigen::MatrixXd RandomSpd(int n, unsigned seed) {
+  std::srand(seed);
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, n);
+  return B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+}
+
+TEST(DenseQp, SolvesAnUnconstrainedQpInClosedForm) {
+  const Eigen::MatrixXd H = RandomSpd(6, 1);
+  const Eigen::VectorXd g = Eigen::VectorXd::LinSpaced(6, -1.0, 2.0);
+  DenseQp qp;
+  const DenseQp::Result r =
+      qp.Solve(H, g, RowMajorMatrix(0, 6), Eigen::VectorXd(0),
+               Eigen::VectorXd::Constant(6, -kInf),
+               Eigen::VectorXd::Constant(6, kInf), 1e4);
+  ASSERT_TRUE(r.ok) << r.message;
+  const Eigen::VectorXd expected = -H.llt().solve(g);
+  EXPECT_LT((qp.x() - expected).lpNorm<Eigen::Infinity>(), 1e-8);
+}
+
+TEST(DenseQp, ClampsTheMinimiserOfASeparableQpToTheBox) {
+  const Eigen::VectorXd h = Eigen::VectorXd::LinSpaced(5, 1.0, 3.0);
+  const Eigen::VectorXd g(Eigen::VectorXd::LinSpaced(5, -4.0, 4.0));
+  Eigen::VectorXd lo(5), hi(5);
+  lo << -1.0, -kInf, -0.5, 0.0, -2.0;
+  hi << 1.0, 0.5, kInf, 0.0, -1.5;
+  DenseQp qp;
+  const DenseQp::Result r =
+      qp.Solve(Eigen::MatrixXd(h.asDiagonal()), g, RowMajorMatrix(0, 5),
+               Eigen::VectorXd(0), lo, hi, 1e4);
+  ASSERT_TRUE(r.ok) << r.message;
+  for (int i = 0; i < 5; ++i) {
+    const double expected = std::min(std::max(-g[i] / h[i], lo[i]), hi[i]);
+    EXPECT_NEAR(qp.x()[i], expected, 1e-8) << i;
+  }
+}
+
+// min 1/2 ||x - p||^2 s.t. a^T x <= b: x* = p - lambda a with
+// lambda = max(0, (a^T p - b) / ||a||^2).
+TEST(DenseQp, FindsTheProjectionOntoAHalfSpaceAndItsMultiplier) {
+  Eigen::VectorXd p(3), a(3);
+  p << 2.0, -1.0, 0.5;
+  a << 1.0, 2.0, -1.0;
+  for (double b : {-3.0, 5.0}) {
+    RowMajorMatrix A(1, 3);
+    A.row(0) = a.transpose();
+    DenseQp qp;
+    const DenseQp::Result r = qp.Solve(Eigen::MatrixXd::Identity(3, 3), -p, A,
+                                       Eigen::VectorXd::Constant(1, b),
+                                       Eigen::VectorXd::Constant(3, -kInf),
+                                       Eigen::VectorXd::Constant(3, kInf), 1e4);
+    ASSERT_TRUE(r.ok) << r.message;
+    const double lambda = std::max(0.0, (a.dot(p) - b) / a.squaredNorm());
+    EXPECT_LT((qp.x() - (p - lambda * a)).lpNorm<Eigen::Infinity>(), 1e-8);
+    EXPECT_NEAR(qp.multipliers()[0], lambda, 1e-7);
+    EXPECT_NEAR(qp.slacks()[0], 0.0, 1e-8);
+  }
+}
+
+TEST(DenseQp, MeetsTheKktConditionsOfARandomQpWithBoxAndConstraints) {
+  const int n = 12, m = 20;
+  const Eigen::MatrixXd H = RandomSpd(n, 7);
+  std::srand(11);
+  const Eigen::VectorXd g = 3.0 * Eigen::VectorXd::Random(n);
+  RowMajorMatrix A = Eigen::MatrixXd::Random(m, n);
+  // b > 0 keeps x = 0 strictly feasible, so no elastic slack is needed.
+  const Eigen::VectorXd b = 0.2 + Eigen::VectorXd::Random(m).array().abs();
+  const Eigen::VectorXd lo = Eigen::VectorXd::Constant(n, -0.3);
+  const Eigen::VectorXd hi = Eigen::VectorXd::Constant(n, 0.4);
+  DenseQp qp;
+  const DenseQp::Result r = qp.Solve(H, g, A, b, lo, hi, 1e4);
+  ASSERT_TRUE(r.ok) << r.message;
+  const Eigen::VectorXd& x = qp.x();
+  const Eigen::VectorXd& y = qp.multipliers();
+  EXPECT_LE((A * x - b).maxCoeff(), 1e-8);
+  EXPECT_GE(y.minCoeff(), -1e-12);
+  EXPECT_LT(qp.slacks().lpNorm<Eigen::Infinity>(), 1e-8);
+  for (int i = 0; i < m; ++i) {
+    EXPECT_LT(std::min(y[i], b[i] - A.row(i).dot(x)), 1e-7) << i;
+  }
+  // Stationarity up to the bound multipliers: a free variable has zero
+  // gradient, one at a bound a gradient pointing out of the box.
+  const Eigen::VectorXd grad = H * x + g + A.transpose() * y;
+  int active = 0;
+  for (int i = 0; i < n; ++i) {
+    if (x[i] <= lo[i] + 1e-7) {
+      EXPECT_GE(grad[i], -1e-7) << i;
+      ++active;
+    } else if (x[i] >= hi[i] - 1e-7) {
+      EXPECT_LE(grad[i], 1e-7) << i;
+      ++active;
+    } else {
+      EXPECT_NEAR(grad[i], 0.0, 1e-7) << i;
+    }
+  }
+  EXPECT_GT(active + (y.array() > 1e-6).count(), 0);  // not a trivial case
+}
+
+// x <= -1 and x >= 1 cannot both hold: the elastic QP minimises
+// 1/2 x^2 + w (s1 + s2), whose minimiser is x = 0 with s1 = s2 = 1.
+TEST(DenseQp, MinimisesTheL1ViolationOfInconsistentConstraints) {
+  RowMajorMatrix A(2, 1);
+  A << 1.0, -1.0;
+  const Eigen::VectorXd b = Eigen::VectorXd::Constant(2, -1.0);
+  DenseQp qp;
+  const DenseQp::Result r =
+      qp.Solve(Eigen::MatrixXd::Identity(1, 1), Eigen::VectorXd::Zero(1), A, b,
+               Eigen::VectorXd::Constant(1, -kInf),
+               Eigen::VectorXd::Constant(1, kInf), 100.0);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NEAR(qp.x()[0], 0.0, 1e-7);
+  EXPECT_NEAR(qp.slacks()[0], 1.0, 1e-7);
+  EXPECT_NEAR(qp.slacks()[1], 1.0, 1e-7);
+}
+
+TEST(DenseQp, RejectsInconsistentDimensionsWithAMessage) {
+  DenseQp qp;
+  const DenseQp::Result r =
+      qp.Solve(Eigen::MatrixXd::Identity(2, 2), Eigen::VectorXd::Zero(3),
+               RowMajorMatrix(0, 3), Eigen::VectorXd(0),
+               Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3), 1.0);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("dimensions"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace riskmpc
