@@ -5,6 +5,25 @@
 namespace riskmpc {
 namespace internal {
 
+bool FeaturedGp::CheckOptions(
+    const std::string& model, const GaussianProcess::Options& gp,
+    const HyperparameterFitOptions& fit_options,
+    const std::function<bool(std::string*)>& model_checks,
+    const std::string& feature_map, int input_dim, std::string* error) {
+  std::string e;
+  if (!gp.IsValid(&e) || !fit_options.IsValid(&e)) {
+    if (error) *error = model + "::Options: " + e;
+    return false;
+  }
+  if (model_checks && !model_checks(error)) return false;
+  FeaturedGp probe;
+  if (!probe.Init(feature_map, input_dim, gp, &e)) {
+    if (error) *error = model + "::Options.feature_map: " + e;
+    return false;
+  }
+  return true;
+}
+
 bool FeaturedGp::Init(const std::string& feature_map, int input_dim,
                       const GaussianProcess::Options& gp_options,
                       std::string* error) {
@@ -39,10 +58,41 @@ bool FeaturedGp::Init(const std::string& feature_map, int input_dim,
   return true;
 }
 
-bool FeaturedGp::Fit(const Matrix& inputs, const Matrix& targets,
+bool FeaturedGp::Fit(const GpDataset& data, const std::vector<int>& outputs,
                      const GpHyperparameters& initial, bool learn,
                      const HyperparameterFitOptions& fit_options,
-                     GpFitReport* report) {
+                     const std::string& options_error,
+                     const std::string& data_name, GpFitReport* report) {
+  GpFitReport local;
+  if (report == nullptr) report = &local;
+  if (!options_error.empty()) {
+    *report = GpFitReport();
+    report->message = options_error;
+    return false;
+  }
+  if (data.inputs.cols() != input_dim_ || data.targets.cols() != kDataTargets) {
+    *report = GpFitReport();
+    report->message = data_name + " data must be M x " +
+                      std::to_string(input_dim_) + " inputs and M x " +
+                      std::to_string(kDataTargets) + " targets, got " +
+                      std::to_string(data.inputs.cols()) + " and " +
+                      std::to_string(data.targets.cols()) + " columns";
+    return false;
+  }
+  if (outputs.empty()) {
+    return FitSelected(data.inputs, data.targets, initial, learn, fit_options,
+                       report);
+  }
+  const int p = static_cast<int>(outputs.size());
+  Matrix targets(data.targets.rows(), p);
+  for (int a = 0; a < p; ++a) targets.col(a) = data.targets.col(outputs[a]);
+  return FitSelected(data.inputs, targets, initial, learn, fit_options, report);
+}
+
+bool FeaturedGp::FitSelected(const Matrix& inputs, const Matrix& targets,
+                             const GpHyperparameters& initial, bool learn,
+                             const HyperparameterFitOptions& fit_options,
+                             GpFitReport* report) {
   GpFitReport local;
   if (report == nullptr) report = &local;
   *report = GpFitReport();
@@ -121,14 +171,16 @@ bool FeaturedGp::Fit(const Matrix& inputs, const Matrix& targets,
 }
 
 bool FeaturedGp::Push(const double* input, const double* target,
-                      GpFitReport* report) {
+                      const std::vector<int>& outputs, GpFitReport* report) {
   if (features_ == nullptr || !gp_.fitted()) {
     if (report) report->message = "Push called before a successful Fit";
     return false;
   }
-  double f[kMaxFeatures];
+  double f[kMaxFeatures], t[kDataTargets];
   features_->Evaluate(input, f, nullptr);
-  return gp_.Slide(f, target, report);
+  if (outputs.empty()) return gp_.Slide(f, target, report);
+  for (size_t a = 0; a < outputs.size(); ++a) t[a] = target[outputs[a]];
+  return gp_.Slide(f, t, report);
 }
 
 bool FeaturedGp::Predict(const double* x, double* mean, double* variance,

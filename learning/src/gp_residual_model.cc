@@ -12,17 +12,9 @@ GaussianProcess::Options GpResidualModel::Options::DefaultGpOptions() {
 }
 
 bool GpResidualModel::Options::IsValid(std::string* error) const {
-  std::string e;
-  if (!gp.IsValid(&e) || !hyperparameter_fit.IsValid(&e)) {
-    if (error) *error = "GpResidualModel::Options: " + e;
-    return false;
-  }
-  internal::FeaturedGp probe;
-  if (!probe.Init(feature_map, 6, gp, &e)) {
-    if (error) *error = "GpResidualModel::Options.feature_map: " + e;
-    return false;
-  }
-  return true;
+  return internal::FeaturedGp::CheckOptions("GpResidualModel", gp,
+                                            hyperparameter_fit, nullptr,
+                                            feature_map, 6, error);
 }
 
 GpResidualModel::GpResidualModel(const Options& options)
@@ -36,30 +28,14 @@ GpResidualModel::~GpResidualModel() = default;
 
 bool GpResidualModel::Fit(const GpDataset& data, bool learn_hyperparameters,
                           GpFitReport* report) {
-  GpFitReport local;
-  if (report == nullptr) report = &local;
-  if (!options_error_.empty()) {
-    *report = GpFitReport();
-    report->message = options_error_;
-    return false;
-  }
-  if (data.inputs.cols() != 6 || data.targets.cols() != 4) {
-    *report = GpFitReport();
-    report->message =
-        "residual data must be M x 6 inputs and M x 4 "
-        "targets, got " +
-        std::to_string(data.inputs.cols()) + " and " +
-        std::to_string(data.targets.cols()) + " columns";
-    return false;
-  }
-  return model_->Fit(data.inputs, data.targets, options_.initial,
+  return model_->Fit(data, /*outputs=*/{}, options_.initial,
                      learn_hyperparameters, options_.hyperparameter_fit,
-                     report);
+                     options_error_, "residual", report);
 }
 
 bool GpResidualModel::Push(const double* xu, const double* residual,
                            GpFitReport* report) {
-  return model_->Push(xu, residual, report);
+  return model_->Push(xu, residual, /*outputs=*/{}, report);
 }
 
 bool GpResidualModel::Predict(const double* xu, double* mean, double* variance,

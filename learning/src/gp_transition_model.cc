@@ -12,32 +12,29 @@ GaussianProcess::Options GpTransitionModel::Options::DefaultGpOptions() {
 }
 
 bool GpTransitionModel::Options::IsValid(std::string* error) const {
-  std::string e;
-  if (!gp.IsValid(&e) || !hyperparameter_fit.IsValid(&e)) {
-    if (error) *error = "GpTransitionModel::Options: " + e;
-    return false;
-  }
-  if (learned_outputs.empty()) {
-    if (error) *error = "GpTransitionModel::Options.learned_outputs is empty";
-    return false;
-  }
-  for (size_t i = 0; i < learned_outputs.size(); ++i) {
-    const int o = learned_outputs[i];
-    if (o < 0 || o >= 4 || (i > 0 && o <= learned_outputs[i - 1])) {
-      if (error) {
-        *error = "GpTransitionModel::Options.learned_outputs[" +
-                 std::to_string(i) + "] = " + std::to_string(o) +
-                 ": need ascending distinct indices in [0, 4)";
+  auto check_outputs = [this](std::string* message) {
+    if (learned_outputs.empty()) {
+      if (message) {
+        *message = "GpTransitionModel::Options.learned_outputs is empty";
       }
       return false;
     }
-  }
-  internal::FeaturedGp probe;
-  if (!probe.Init(feature_map, 4, gp, &e)) {
-    if (error) *error = "GpTransitionModel::Options.feature_map: " + e;
-    return false;
-  }
-  return true;
+    for (size_t i = 0; i < learned_outputs.size(); ++i) {
+      const int o = learned_outputs[i];
+      if (o < 0 || o >= 4 || (i > 0 && o <= learned_outputs[i - 1])) {
+        if (message) {
+          *message = "GpTransitionModel::Options.learned_outputs[" +
+                     std::to_string(i) + "] = " + std::to_string(o) +
+                     ": need ascending distinct indices in [0, 4)";
+        }
+        return false;
+      }
+    }
+    return true;
+  };
+  return internal::FeaturedGp::CheckOptions("GpTransitionModel", gp,
+                                            hyperparameter_fit, check_outputs,
+                                            feature_map, 4, error);
 }
 
 GpTransitionModel::GpTransitionModel(const Options& options)
@@ -51,38 +48,14 @@ GpTransitionModel::~GpTransitionModel() = default;
 
 bool GpTransitionModel::Fit(const GpDataset& data, bool learn_hyperparameters,
                             GpFitReport* report) {
-  GpFitReport local;
-  if (report == nullptr) report = &local;
-  if (!options_error_.empty()) {
-    *report = GpFitReport();
-    report->message = options_error_;
-    return false;
-  }
-  if (data.inputs.cols() != 4 || data.targets.cols() != 4) {
-    *report = GpFitReport();
-    report->message =
-        "obstacle data must be M x 4 inputs and M x 4 "
-        "targets, got " +
-        std::to_string(data.inputs.cols()) + " and " +
-        std::to_string(data.targets.cols()) + " columns";
-    return false;
-  }
-  const int p = static_cast<int>(options_.learned_outputs.size());
-  Matrix targets(data.targets.rows(), p);
-  for (int a = 0; a < p; ++a) {
-    targets.col(a) = data.targets.col(options_.learned_outputs[a]);
-  }
-  return model_->Fit(data.inputs, targets, options_.initial,
+  return model_->Fit(data, options_.learned_outputs, options_.initial,
                      learn_hyperparameters, options_.hyperparameter_fit,
-                     report);
+                     options_error_, "obstacle", report);
 }
 
 bool GpTransitionModel::Push(const double* state, const double* target,
                              GpFitReport* report) {
-  double t[4];
-  const int p = static_cast<int>(options_.learned_outputs.size());
-  for (int a = 0; a < p; ++a) t[a] = target[options_.learned_outputs[a]];
-  return model_->Push(state, t, report);
+  return model_->Push(state, target, options_.learned_outputs, report);
 }
 
 bool GpTransitionModel::Predict(const double* state, double* mean,
