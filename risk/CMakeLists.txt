@@ -12,7 +12,6 @@ riskmpc_add_module(risk
     src/measures/cvar_moment.cc
     src/measures/dr_cvar_bound.cc
     src/measures/cvar_empirical.cc
-    src/measures/dr_cvar_wasserstein1.cc
-    src/measures/dr_cvar_wasserstein2.cc
+    src/measures/dr_cvar_wasserstein.cc
   DEPS riskmpc::propagation)
 target_include_directories(riskmpc_risk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -109,6 +109,21 @@ TEST(MeanSigmaMeasures, AreNotMonotoneAsTheirPropertiesSay) {
   }
 }
 
+// A theta term does not scale with the loss, so the measures that add one
+// claim homogeneity only at theta = 0 (the conformance suite checks claims).
+TEST(RadiusMeasures, ClaimHomogeneityOnlyAtThetaZero) {
+  RiskOptions no_radius;
+  no_radius.theta = 0.0;
+  for (const char* name :
+       {"dr_cvar_bound", "dr_cvar_wasserstein1", "dr_cvar_wasserstein2"}) {
+    EXPECT_TRUE(
+        CreateOrDie(name, no_radius)->properties().positively_homogeneous)
+        << name;
+    EXPECT_FALSE(CreateOrDie(name)->properties().positively_homogeneous)
+        << name;
+  }
+}
+
 TEST(Mean, IsTheLossAtTheCentreSample) {
   LossSamples s = WeightedSamples(Eigen::Vector3d(4.0, -1.0, 7.0),
                                   Eigen::Vector3d(0.2, 0.4, 0.4));

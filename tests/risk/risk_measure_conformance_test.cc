@@ -141,27 +141,35 @@ TEST_P(RiskMeasureConformance, IsMonotoneWhenItSaysSo) {
 }
 
 TEST_P(RiskMeasureConformance, IsPositivelyHomogeneousWhenItSaysSo) {
-  RiskOptions options;
-  options.theta = 0.0;
-  // Tiny smoothing: homogeneity holds up to the smoothing errors.
-  options.sigma_smoothing = 1e-9;
-  options.cvar_smoothing = 1e-9;
-  auto rho = Create(options);
-  if (!rho->properties().positively_homogeneous) GTEST_SKIP() << "not claimed";
-  std::mt19937 rng(13);
-  for (int trial = 0; trial < 5; ++trial) {
-    for (const LossSamples& s : {RandomEqualWeightSamples(30, 1.5, 0.5, &rng),
-                                 RandomUnscentedSamples(4, 1.0, &rng)}) {
-      const double base = rho->Evaluate(s, nullptr);
-      for (double a : {0.25, 3.0}) {
-        LossSamples scaled = s;
-        scaled.values *= a;
-        EXPECT_NEAR(rho->Evaluate(scaled, nullptr), a * base,
-                    1e-7 * (1.0 + std::abs(a * base)))
-            << "a = " << a;
+  // The claim is per set of options: check it at theta = 0 and at the default
+  // radius, where a theta term would break it.
+  bool claimed = false;
+  for (double theta : {0.0, RiskOptions().theta}) {
+    SCOPED_TRACE("theta = " + std::to_string(theta));
+    RiskOptions options;
+    options.theta = theta;
+    // Tiny smoothing: homogeneity holds up to the smoothing errors.
+    options.sigma_smoothing = 1e-9;
+    options.cvar_smoothing = 1e-9;
+    auto rho = Create(options);
+    if (!rho->properties().positively_homogeneous) continue;
+    claimed = true;
+    std::mt19937 rng(13);
+    for (int trial = 0; trial < 5; ++trial) {
+      for (const LossSamples& s : {RandomEqualWeightSamples(30, 1.5, 0.5, &rng),
+                                   RandomUnscentedSamples(4, 1.0, &rng)}) {
+        const double base = rho->Evaluate(s, nullptr);
+        for (double a : {0.25, 3.0}) {
+          LossSamples scaled = s;
+          scaled.values *= a;
+          EXPECT_NEAR(rho->Evaluate(scaled, nullptr), a * base,
+                      1e-7 * (1.0 + std::abs(a * base)))
+              << "a = " << a;
+        }
       }
     }
   }
+  if (!claimed) GTEST_SKIP() << "not claimed";
 }
 
 std::vector<std::string> AllNames() { return RiskMeasureNames(); }

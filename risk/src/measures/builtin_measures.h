@@ -1,5 +1,7 @@
 // Factories of the built-in risk measures, registered by name in
-// risk_measure.cc. Each implementation is one final class in its own file.
+// risk_measure.cc. Each implementation is one final class in its own file,
+// except the two Wasserstein measures, which share one
+// (dr_cvar_wasserstein.cc).
 #ifndef RISKMPC_RISK_SRC_MEASURES_BUILTIN_MEASURES_H_
 #define RISKMPC_RISK_SRC_MEASURES_BUILTIN_MEASURES_H_
 

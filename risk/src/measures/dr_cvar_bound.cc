@@ -19,11 +19,16 @@ class DrCvarBoundRisk final : public MeanSigmaMeasure {
       : MeanSigmaMeasure(
             "dr_cvar_bound", Gamma(o.epsilon),
             o.theta * std::sqrt(1.0 + Gamma(o.epsilon) * Gamma(o.epsilon)),
-            o.sigma_smoothing) {}
+            o.sigma_smoothing),
+        homogeneous_(o.theta == 0.0) {}
   std::string name() const override { return "dr_cvar_bound"; }
+  // The theta term does not scale with the loss: homogeneous only without it.
   RiskMeasureProperties properties() const override {
-    return {/*monotone=*/false, /*positively_homogeneous=*/true};
+    return {/*monotone=*/false, /*positively_homogeneous=*/homogeneous_};
   }
+
+ private:
+  bool homogeneous_;
 };
 
 }  // namespace

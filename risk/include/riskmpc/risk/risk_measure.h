@@ -54,8 +54,10 @@ struct RiskMeasureProperties {
   // L <= L' elementwise implies rho(L) <= rho(L'), for sample sets with
   // non-negative mean weights.
   bool monotone = false;
-  // rho(a L) = a rho(L) for a > 0 when RiskOptions::theta = 0, up to the
-  // documented smoothing errors.
+  // rho(a L) = a rho(L) for a > 0 with the RiskOptions the measure was
+  // created with, up to the documented smoothing errors. The theta terms do
+  // not scale with the loss, so measures that add one claim it only at
+  // theta = 0.
   bool positively_homogeneous = false;
 };
 
