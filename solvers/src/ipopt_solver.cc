@@ -17,7 +17,6 @@
 #include <IpTNLP.hpp>
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <memory>
 #include <string>
@@ -271,29 +270,15 @@ class IpoptSolver final : public NlpSolver {
 
   SolverSummary Solve(const NlpProblem& problem, double* z,
                       SolverWarmStart* warm) const override {
-    WallTimer timer;
     SolverSummary summary;
     summary.outer_iterations = 1;
-    NlpEvaluator evaluator(problem, options_.constraint_tolerance);
-    std::string error;
-    if (!evaluator.Validate(&error)) {
-      summary.message = error;
-      return summary;
-    }
-    evaluator.Project(z);
-    try {
-      Run(&evaluator, z, warm, &summary);
-    } catch (const std::exception& e) {
-      FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
-                   &summary);
-    } catch (...) {
-      FinishFailed(&evaluator, "IPOPT threw a non-standard exception", z,
-                   &summary);
-    }
-    summary.message +=
-        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
-    summary.time_seconds = timer.Seconds();
-    return summary;
+    return SolveInFrame(
+        problem, options_.constraint_tolerance, summary, z,
+        [this, warm](NlpEvaluator* evaluator, double* z,
+                     SolverSummary* summary) {
+          Run(evaluator, z, warm, summary);
+        },
+        "IPOPT threw a non-standard exception");
   }
 
  private:

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 
 namespace riskmpc {
@@ -133,6 +134,33 @@ void FinishFailed(NlpEvaluator* evaluator, const std::string& message,
     summary->cost = std::numeric_limits<double>::infinity();
     summary->max_violation = std::numeric_limits<double>::infinity();
   }
+}
+
+SolverSummary SolveInFrame(const NlpProblem& problem,
+                           double constraint_tolerance, SolverSummary summary,
+                           double* z, const SolveBody& run,
+                           const char* other_exception) {
+  WallTimer timer;
+  NlpEvaluator evaluator(problem, constraint_tolerance);
+  std::string error;
+  if (!evaluator.Validate(&error)) {
+    summary.message = error;
+    return summary;
+  }
+  evaluator.Project(z);
+  try {
+    run(&evaluator, z, &summary);
+  } catch (const std::exception& e) {
+    FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
+                 &summary);
+  } catch (...) {
+    if (other_exception == nullptr) throw;
+    FinishFailed(&evaluator, other_exception, z, &summary);
+  }
+  summary.message +=
+      " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
+  summary.time_seconds = timer.Seconds();
+  return summary;
 }
 
 }  // namespace internal

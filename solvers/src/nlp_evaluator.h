@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <chrono>
+#include <functional>
 #include <string>
 
 #include "riskmpc/solvers/nlp_problem.h"
@@ -107,6 +108,21 @@ bool FillSummaryAt(NlpEvaluator* evaluator, const double* z,
 // start, already in z) to z and fills the summary as kFailed.
 void FinishFailed(NlpEvaluator* evaluator, const std::string& message,
                   double* z, SolverSummary* summary);
+
+// The frame of a plugin's Solve around `run`, starting from `summary`:
+// validates the problem (when it is invalid, returns the summary as kFailed
+// with the message and leaves z alone, its size being unknown), projects z
+// into the bounds, calls run(&evaluator, z, &summary), and appends the number
+// of evaluations and sets the wall time. A std::exception thrown by run ends
+// the solve through FinishFailed; so does any other exception when
+// `other_exception` is not null (it is then the message), else that one
+// propagates.
+using SolveBody = std::function<void(NlpEvaluator* evaluator, double* z,
+                                     SolverSummary* summary)>;
+SolverSummary SolveInFrame(const NlpProblem& problem,
+                           double constraint_tolerance, SolverSummary summary,
+                           double* z, const SolveBody& run,
+                           const char* other_exception = nullptr);
 
 }  // namespace internal
 }  // namespace riskmpc

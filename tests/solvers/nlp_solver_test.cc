@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <utility>
@@ -209,6 +210,33 @@ class BrokenProblem final : public NlpProblem {
   int mode_;
 };
 
+// BoxProjection whose first Evaluate throws; later ones succeed, so a
+// solver that catches the exception can still evaluate the point it returns.
+class ThrowingOnceProblem final : public NlpProblem {
+ public:
+  ThrowingOnceProblem()
+      : box_(Eigen::Vector2d(2.0, -3.0), Eigen::Vector2d(-1.0, -1.0),
+             Eigen::Vector2d(1.0, 1.0)) {}
+  int NumVariables() const override { return box_.NumVariables(); }
+  int NumResiduals() const override { return box_.NumResiduals(); }
+  int NumConstraints() const override { return box_.NumConstraints(); }
+  void Bounds(double* lower, double* upper) const override {
+    box_.Bounds(lower, upper);
+  }
+  bool Evaluate(const double* z, double* r, double* jr, double* c,
+                double* jc) const override {
+    if (!thrown_) {
+      thrown_ = true;
+      throw std::runtime_error("evaluation exploded");
+    }
+    return box_.Evaluate(z, r, jr, c, jc);
+  }
+
+ private:
+  BoxProjection box_;
+  mutable bool thrown_ = false;
+};
+
 // DiskProjection whose Evaluate fails outside ||z|| < 1.5: the solution
 // p / ||p|| is inside, the target p is not.
 class DiskProjectionFailingFarOut final : public NlpProblem {
@@ -356,6 +384,32 @@ TEST_P(NlpSolverTest, ReportsAFailingEvaluationAsFailedWithAFinitePoint) {
     EXPECT_FALSE(std::isnan(s.cost));
     EXPECT_FALSE(s.message.empty());
   }
+}
+
+TEST_P(NlpSolverTest, RejectsAnInvalidProblemWithoutTouchingZ) {
+  auto solver = MakeSolver(GetParam());
+  ASSERT_NE(solver, nullptr);
+  BoxProjection problem(Eigen::Vector2d::Zero(), Eigen::Vector2d(1.0, 0.0),
+                        Eigen::Vector2d(0.0, 1.0));  // lower[0] > upper[0]
+  Eigen::VectorXd z(2);
+  z << 7.0, -7.0;
+  const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+  EXPECT_EQ(s.termination, SolverTermination::kFailed);
+  EXPECT_NE(s.message.find("NlpProblem.Bounds(): lower[0]"), std::string::npos)
+      << s.message;
+  EXPECT_EQ(z, Eigen::Vector2d(7.0, -7.0));
+}
+
+TEST_P(NlpSolverTest, ReportsAThrowingEvaluationAsFailedWithAFinitePoint) {
+  auto solver = MakeSolver(GetParam());
+  ASSERT_NE(solver, nullptr);
+  ThrowingOnceProblem problem;
+  Eigen::VectorXd z = Eigen::Vector2d(0.5, 0.5);
+  const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+  EXPECT_EQ(s.termination, SolverTermination::kFailed) << s.BriefReport();
+  EXPECT_TRUE(FiniteAndInBounds(problem, z));
+  EXPECT_TRUE(std::isfinite(s.cost));
+  EXPECT_NE(s.message.find(" evaluations)"), std::string::npos) << s.message;
 }
 
 TEST_P(NlpSolverTest, RecoversFromEvaluationFailuresAwayFromTheSolution) {
