@@ -123,13 +123,10 @@ class LinearizationPropagator final : public Propagator {
                         const ObstacleState& xi0, int horizon,
                         ObstacleForecast* out,
                         std::string* error) const override {
-    if (!internal::ValidateTransition(transition, xi0, horizon, error)) {
+    if (!internal::StartObstacleForecast(transition, xi0, horizon, out,
+                                         error)) {
       return false;
     }
-    out->means.resize(horizon + 1);
-    out->covariances.resize(horizon + 1);
-    out->means[0] = xi0;
-    out->covariances[0].setZero();
     for (int k = 0; k < horizon; ++k) {
       ObstacleState m;
       Eigen::Matrix<double, 4, 1> var;

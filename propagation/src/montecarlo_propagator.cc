@@ -138,14 +138,11 @@ class MonteCarloPropagator final : public Propagator {
                         const ObstacleState& xi0, int horizon,
                         ObstacleForecast* out,
                         std::string* error) const override {
-    if (!internal::ValidateTransition(transition, xi0, horizon, error)) {
+    if (!internal::StartObstacleForecast(transition, xi0, horizon, out,
+                                         error)) {
       return false;
     }
     const int N = particles_;
-    out->means.resize(horizon + 1);
-    out->covariances.resize(horizon + 1);
-    out->means[0] = xi0;
-    out->covariances[0].setZero();
     std::vector<ObstacleState> xs(N, xi0);
     for (int k = 0; k < horizon; ++k) {
       ObstacleState sum = ObstacleState::Zero();

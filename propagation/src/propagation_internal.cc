@@ -131,9 +131,9 @@ bool ValidateProblem(const PropagationProblem& problem,
   return true;
 }
 
-bool ValidateTransition(const StochasticModel& transition,
-                        const ObstacleState& xi0, int horizon,
-                        std::string* error) {
+bool StartObstacleForecast(const StochasticModel& transition,
+                           const ObstacleState& xi0, int horizon,
+                           ObstacleForecast* out, std::string* error) {
   if (transition.NumInputs() != kObstacleDim ||
       transition.NumOutputs() != kObstacleDim) {
     return Fail(error, "obstacle transition must map 4 -> 4, got " +
@@ -145,6 +145,10 @@ bool ValidateTransition(const StochasticModel& transition,
                            std::to_string(horizon));
   }
   if (!xi0.allFinite()) return Fail(error, "obstacle state xi0 is not finite");
+  out->means.resize(horizon + 1);
+  out->covariances.resize(horizon + 1);
+  out->means[0] = xi0;
+  out->covariances[0].setZero();
   return true;
 }
 

@@ -198,9 +198,12 @@ bool ValueAndJacobian(const Eval& eval, int nin, int nout,
 // Checks the problem and the controls; the message names the field.
 bool ValidateProblem(const PropagationProblem& problem,
                      const Eigen::MatrixX2d& controls, std::string* error);
-bool ValidateTransition(const StochasticModel& transition,
-                        const ObstacleState& xi0, int horizon,
-                        std::string* error);
+// Checks a forecast's inputs and sizes out for K stages with stage 0 the
+// certain start (mean xi0, zero covariance): the common start of every
+// ForecastObstacle. Returns false (out untouched) on bad input.
+bool StartObstacleForecast(const StochasticModel& transition,
+                           const ObstacleState& xi0, int horizon,
+                           ObstacleForecast* out, std::string* error);
 
 // Sizes out for K stages, the obstacles and n_samples loss samples;
 // allocates only when a size changes.

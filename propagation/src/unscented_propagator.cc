@@ -163,13 +163,10 @@ class UnscentedPropagator final : public Propagator {
                         const ObstacleState& xi0, int horizon,
                         ObstacleForecast* out,
                         std::string* error) const override {
-    if (!internal::ValidateTransition(transition, xi0, horizon, error)) {
+    if (!internal::StartObstacleForecast(transition, xi0, horizon, out,
+                                         error)) {
       return false;
     }
-    out->means.resize(horizon + 1);
-    out->covariances.resize(horizon + 1);
-    out->means[0] = xi0;
-    out->covariances[0].setZero();
     const double c = ut4_.spread();
     const Eigen::VectorXd& wm = ut4_.mean_weights();
     const Eigen::VectorXd& wc = ut4_.cov_weights();
