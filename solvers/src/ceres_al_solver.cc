@@ -36,41 +36,31 @@ class CeresAlSolver final : public NlpSolver {
 
   SolverSummary Solve(const NlpProblem& problem, double* z,
                       SolverWarmStart* warm) const override {
-    WallTimer timer;
-    SolverSummary summary;
-    NlpEvaluator evaluator(problem, options_.constraint_tolerance);
-    std::string error;
-    if (!evaluator.Validate(&error)) {
-      summary.message = error;
-      return summary;
-    }
-    evaluator.Project(z);
-    const int m = evaluator.num_constraints();
-    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
-    double rho = options_.al_initial_penalty;
-    if (warm != nullptr) {
-      if (warm->multipliers.size() == m && warm->multipliers.allFinite()) {
-        lambda = warm->multipliers.cwiseMax(0.0);
-      }
-      if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
-        rho = std::min(std::max(warm->penalty, options_.al_initial_penalty),
-                       options_.al_max_penalty);
-      }
-    }
-    try {
-      Run(&evaluator, z, &lambda, &rho, &summary, timer);
-    } catch (const std::exception& e) {
-      FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
-                   &summary);
-    }
-    if (warm != nullptr && summary.termination != SolverTermination::kFailed) {
-      warm->multipliers = lambda;
-      warm->penalty = rho;
-    }
-    summary.message +=
-        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
-    summary.time_seconds = timer.Seconds();
-    return summary;
+    return SolveInFrame(
+        problem, options_.constraint_tolerance, SolverSummary(), z,
+        [&](NlpEvaluator* evaluator, double* z, SolverSummary* summary) {
+          WallTimer timer;
+          const int m = evaluator->num_constraints();
+          Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+          double rho = options_.al_initial_penalty;
+          if (warm != nullptr) {
+            if (warm->multipliers.size() == m &&
+                warm->multipliers.allFinite()) {
+              lambda = warm->multipliers.cwiseMax(0.0);
+            }
+            if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
+              rho =
+                  std::min(std::max(warm->penalty, options_.al_initial_penalty),
+                           options_.al_max_penalty);
+            }
+          }
+          Run(evaluator, z, &lambda, &rho, summary, timer);
+          if (warm != nullptr &&
+              summary->termination != SolverTermination::kFailed) {
+            warm->multipliers = lambda;
+            warm->penalty = rho;
+          }
+        });
   }
 
  private:

@@ -50,41 +50,30 @@ class SqpSolver final : public NlpSolver {
 
   SolverSummary Solve(const NlpProblem& problem, double* z,
                       SolverWarmStart* warm) const override {
-    WallTimer timer;
-    SolverSummary summary;
-    NlpEvaluator evaluator(problem, options_.constraint_tolerance);
-    std::string error;
-    if (!evaluator.Validate(&error)) {
-      summary.message = error;
-      return summary;
-    }
-    evaluator.Project(z);
-    const int m = evaluator.num_constraints();
-    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
-    double nu = 0.0;
-    if (warm != nullptr) {
-      if (warm->multipliers.size() == m && warm->multipliers.allFinite()) {
-        lambda = warm->multipliers.cwiseMax(0.0);
-      }
-      if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
-        nu = warm->penalty;
-      }
-    }
-    try {
-      Run(&evaluator, z, &lambda, &nu, &summary, timer);
-    } catch (const std::exception& e) {
-      FinishFailed(&evaluator, std::string("exception: ") + e.what(), z,
-                   &summary);
-    }
-    if (warm != nullptr && summary.termination != SolverTermination::kFailed) {
-      warm->multipliers = lambda;
-      warm->penalty = nu;
-    }
-    summary.outer_iterations = summary.iterations > 0 ? 1 : 0;
-    summary.message +=
-        " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
-    summary.time_seconds = timer.Seconds();
-    return summary;
+    return SolveInFrame(
+        problem, options_.constraint_tolerance, SolverSummary(), z,
+        [&](NlpEvaluator* evaluator, double* z, SolverSummary* summary) {
+          WallTimer timer;
+          const int m = evaluator->num_constraints();
+          Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+          double nu = 0.0;
+          if (warm != nullptr) {
+            if (warm->multipliers.size() == m &&
+                warm->multipliers.allFinite()) {
+              lambda = warm->multipliers.cwiseMax(0.0);
+            }
+            if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
+              nu = warm->penalty;
+            }
+          }
+          Run(evaluator, z, &lambda, &nu, summary, timer);
+          summary->outer_iterations = summary->iterations > 0 ? 1 : 0;
+          if (warm != nullptr &&
+              summary->termination != SolverTermination::kFailed) {
+            warm->multipliers = lambda;
+            warm->penalty = nu;
+          }
+        });
   }
 
  private:
