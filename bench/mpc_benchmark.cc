@@ -9,6 +9,8 @@
 //   mpc_benchmark --benchmark_filter=ControlStep --benchmark_format=json
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -167,8 +169,13 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 }
 
 // The full control step of a preset in the closed loop: observation in,
-// control out (window update, obstacle forecast, solve). The first 60
-// steps (the window fills at 50) run outside the timed loop.
+// control out (window update, obstacle forecast, solve). Each benchmark
+// iteration replays the same segment of one run: 60 untimed steps (the
+// window fills at 50), then kTimedSteps steps through the intersection, each
+// timed alone. The counters give the median, p95 and mean per step over all
+// timed steps, and the fallback stages; the targets are medians.
+constexpr int kTimedSteps = 150;
+
 void BM_ControlStep(benchmark::State& state, std::string method) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
@@ -176,34 +183,44 @@ void BM_ControlStep(benchmark::State& state, std::string method) {
   MethodSpec spec;
   if (!ParseMethod(method, &spec, &error)) Die(error);
   const int warmup = 60;
-  std::unique_ptr<Controller> controller;
-  std::unique_ptr<Simulator> sim;
-  std::vector<Observation> history;
-  auto restart = [&]() {
-    controller = CreateController(spec, &error);
-    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
-    sim = std::make_unique<Simulator>(*scenario, 3);
-    history.clear();
-    for (int t = 0; t < warmup; ++t) {
-      history.push_back(sim->Observe());
-      StageReport report;
-      sim->Step(controller->Compute(history, &report));
-    }
-  };
-  restart();
+  std::vector<double> step_ms;
+  int fallbacks = 0;
   for (auto _ : state) {
-    if (sim->step() >= scenario->steps - 1) {
+    state.PauseTiming();
+    std::unique_ptr<Controller> controller = CreateController(spec, &error);
+    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
+    Simulator sim(*scenario, 3);
+    std::vector<Observation> history;
+    for (int t = 0; t < warmup; ++t) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      sim.Step(controller->Compute(history, &report));
+    }
+    state.ResumeTiming();
+    for (int t = 0; t < kTimedSteps; ++t) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      const auto start = std::chrono::steady_clock::now();
+      const Input u = controller->Compute(history, &report);
+      step_ms.push_back(std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now() - start)
+                            .count());
       state.PauseTiming();
-      restart();
+      fallbacks += report.fallback ? 1 : 0;
+      sim.Step(u);
       state.ResumeTiming();
     }
-    history.push_back(sim->Observe());
-    StageReport report;
-    const Input u = controller->Compute(history, &report);
-    state.PauseTiming();
-    sim->Step(u);
-    state.ResumeTiming();
   }
+  std::sort(step_ms.begin(), step_ms.end());
+  const size_t n = step_ms.size();
+  double sum = 0.0;
+  for (double t : step_ms) sum += t;
+  state.counters["median_ms"] = n > 0 ? step_ms[n / 2] : 0.0;
+  state.counters["p95_ms"] =
+      n > 0 ? step_ms[std::min(n - 1, static_cast<size_t>(0.95 * n))] : 0.0;
+  state.counters["mean_ms"] = n > 0 ? sum / n : 0.0;
+  state.counters["fallback_stages"] =
+      n > 0 ? static_cast<double>(fallbacks) / state.iterations() : 0.0;
 }
 
 void RegisterAll() {
@@ -231,11 +248,16 @@ void RegisterAll() {
       }
     }
   }
-  for (const char* m : {"vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc",
-                        "dr-ut-mpc@ceres_penalty", "dr-ut-mpc@ipopt"}) {
-    benchmark::RegisterBenchmark(("BM_ControlStep/" + std::string(m)).c_str(),
-                                 BM_ControlStep, std::string(m))
-        ->Unit(benchmark::kMicrosecond);
+  std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
+                                    "dr-ut-mpc"};
+  for (const std::string& s : NlpSolverNames()) {
+    if (s != "sqp") steps.push_back("dr-ut-mpc@" + s);
+  }
+  for (const std::string& m : steps) {
+    benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
+                                 BM_ControlStep, m)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
   }
 }
 

@@ -20,14 +20,14 @@ namespace {
 class NegativeLogMarginalLikelihood final : public ceres::FirstOrderFunction {
  public:
   NegativeLogMarginalLikelihood(const Matrix& z, const Matrix& y,
-                                int num_parameters, double lo, double hi)
-      : z_(z), y_(y), n_(num_parameters), lo_(lo), hi_(hi) {}
+                                const Vector& lo, const Vector& hi)
+      : z_(z), y_(y), n_(static_cast<int>(lo.size())), lo_(lo), hi_(hi) {}
 
   bool Evaluate(const double* parameters, double* cost,
                 double* gradient) const override {
     Vector theta(n_), excess(n_);
     for (int i = 0; i < n_; ++i) {
-      theta(i) = std::min(hi_, std::max(lo_, parameters[i]));
+      theta(i) = std::min(hi_(i), std::max(lo_(i), parameters[i]));
       excess(i) = parameters[i] - theta(i);
     }
     double lml;
@@ -51,7 +51,7 @@ class NegativeLogMarginalLikelihood final : public ceres::FirstOrderFunction {
   const Matrix& z_;
   const Matrix& y_;
   int n_;
-  double lo_, hi_;
+  const Vector lo_, hi_;
 };
 
 }  // namespace
@@ -68,6 +68,10 @@ bool HyperparameterFitOptions::IsValid(std::string* error) const {
   if (max_iterations < 1) {
     return fail("max_iterations must be >= 1, got " +
                 std::to_string(max_iterations));
+  }
+  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
+    return fail("min_lengthscale must be finite and >= 0, got " +
+                Num(min_lengthscale));
   }
   if (!std::isfinite(min_log_parameter) || !std::isfinite(max_log_parameter) ||
       !(min_log_parameter < max_log_parameter)) {
@@ -114,9 +118,14 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   }
   const Vector theta0 = initial.ToLog();
   const int np = static_cast<int>(theta0.size());
-  const double lo = options.min_log_parameter, hi = options.max_log_parameter;
+  // The box in theta order [log sf2, log l_1..l_L, log sn2]; lengthscales
+  // may have a higher floor than the other parameters.
+  Vector lo = Vector::Constant(np, options.min_log_parameter);
+  const Vector hi = Vector::Constant(np, options.max_log_parameter);
+  lo.segment(1, np - 2).setConstant(
+      std::max(options.min_log_parameter, std::log(options.min_lengthscale)));
   ceres::GradientProblem problem(
-      new NegativeLogMarginalLikelihood(Z, Y, np, lo, hi));
+      new NegativeLogMarginalLikelihood(Z, Y, lo, hi));
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;
   solver_options.max_num_iterations = options.max_iterations;
@@ -126,13 +135,15 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   solver_options.parameter_tolerance = 1e-12;
 
   std::mt19937_64 rng(options.seed);
-  std::uniform_real_distribution<double> uniform(lo, hi);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
   double best = -std::numeric_limits<double>::infinity();
   Vector best_theta;
   for (int start = 0; start <= options.num_restarts; ++start) {
     Vector theta = theta0;
     if (start > 0) {
-      for (int i = 0; i < np; ++i) theta(i) = uniform(rng);
+      for (int i = 0; i < np; ++i) {
+        theta(i) = lo(i) + (hi(i) - lo(i)) * uniform(rng);
+      }
     }
     theta = theta.cwiseMax(lo).cwiseMin(hi);
     ++report->num_starts;

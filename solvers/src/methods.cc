@@ -19,14 +19,24 @@ struct Preset {
   bool learning;
 };
 
-// The paper's four methods (Sec. V-A), all solved with ceres_al by default.
+// The paper's four methods (Sec. V-A), all solved with sqp by default.
 constexpr Preset kPresets[] = {
     {"vanilla-mpc", "ut", "mean", false},
     {"mean-mpc", "ut", "mean", true},
     {"cvar-mpc", "ut", "cvar_moment", true},
     {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
 };
-constexpr const char* kDefaultSolver = "ceres_al";
+constexpr const char* kDefaultSolver = "sqp";
+
+// Per-stage iteration budget of the closed loop. An sqp iteration is one
+// evaluation with Jacobians, a QP and a line search, and from the shifted
+// plan 6 of them reach the acceptance violation in nearly every stage; a
+// Ceres or IPOPT iteration is a single trust-region or barrier step.
+int StageIterationBudget(const std::string& solver) {
+  return solver == "sqp"
+             ? MpcController::Options::DefaultSolverOptions().max_iterations
+             : 20;
+}
 
 std::string Join(const std::vector<std::string>& v) {
   std::string s;
@@ -120,6 +130,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.propagation = spec.propagation;
   o.risk = spec.risk;
   o.solver = spec.solver;
+  o.solver_options.max_iterations = StageIterationBudget(spec.solver);
   o.learning = spec.learning;
   o.risk_options.epsilon = spec.epsilon;
   o.risk_options.theta = spec.theta;

@@ -27,7 +27,9 @@ namespace {
 
 // Armijo sufficient-decrease fraction and the number of step halvings.
 constexpr double kArmijo = 1e-4;
-constexpr int kMaxBacktracks = 10;
+// Few: in the loop a stage whose step keeps failing is better ended (the
+// next stage re-linearises) than ground down in tiny steps.
+constexpr int kMaxBacktracks = 5;
 
 double PositivePartSum(const Eigen::VectorXd& c) {
   return c.size() > 0 ? c.cwiseMax(0.0).sum() : 0.0;
@@ -181,8 +183,11 @@ class SqpSolver final : public NlpSolver {
       double best_merit = merit;
       Eigen::VectorXd best_trial;
       double best_alpha = 0.0;
+      // The full step is usually accepted: evaluating it with Jacobians
+      // saves the re-evaluation at the accepted point.
       auto try_point = [&](const Eigen::VectorXd& point, double a) {
-        const NlpEvaluator::Point* q = evaluator->Evaluate(point.data(), false);
+        const NlpEvaluator::Point* q =
+            evaluator->Evaluate(point.data(), a == 1.0);
         if (q == nullptr) return false;
         const double trial_merit =
             q->cost + *nu * PositivePartSum(q->constraints);

@@ -515,6 +515,41 @@ TEST(LearnHyperparameters, FindsAStationaryPointOfTheLikelihood) {
   EXPECT_LT(grad.norm(), 1e-4);
 }
 
+// Targets that vary faster than the inputs' spread: the likelihood prefers a
+// lengthscale well below 1; with min_lengthscale = 1 the fit stops at the
+// floor, where the likelihood still wants to go lower (KKT at the bound).
+TEST(LearnHyperparameters, HoldsTheLengthscaleFloor) {
+  const int m = 40;
+  Matrix x(m, 1), y(m, 1);
+  for (int i = 0; i < m; ++i) {
+    x(i, 0) = -2.0 + 4.0 * i / (m - 1);
+    y(i, 0) = std::sin(6.0 * x(i, 0));
+  }
+  HyperparameterFitOptions options;
+  options.num_restarts = 2;
+  GpHyperparameters free_fit, floored;
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(1), options,
+                                   &free_fit, nullptr));
+  ASSERT_LT(free_fit.lengthscales(0), 0.7);
+  options.min_lengthscale = 1.0;
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(1), options,
+                                   &floored, nullptr));
+  EXPECT_GE(floored.lengthscales(0), 1.0);
+  EXPECT_LT(floored.lengthscales(0), 1.001);
+  double lml_free, lml_floored;
+  Vector grad;
+  ASSERT_TRUE(
+      GpLogMarginalLikelihood(x, y, free_fit, &lml_free, nullptr, nullptr));
+  ASSERT_TRUE(
+      GpLogMarginalLikelihood(x, y, floored, &lml_floored, &grad, nullptr));
+  EXPECT_LT(lml_floored, lml_free);
+  EXPECT_LT(grad(1), 0.0);  // d LML / d log l: wants a shorter lengthscale
+  options.min_lengthscale = -1.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("min_lengthscale"), std::string::npos);
+}
+
 TEST(LearnHyperparameters, RejectsConstantTargets) {
   Matrix x, y;
   SmoothData(12, 2, 1, 4, &x, &y);

@@ -33,6 +33,11 @@ struct HyperparameterFitOptions {
   // the box, and the result is clamped.
   double min_log_parameter = -11.512925464970229;
   double max_log_parameter = 11.512925464970229;
+  // Floor on every lengthscale (in the GP's input units, standardised by
+  // default), above exp(min_log_parameter) when set. Default: none beyond
+  // the box (scikit-learn's behaviour). A lengthscale far below the spread
+  // of the data fits wiggles between the points; see docs/learning.md.
+  double min_lengthscale = 0.0;
   bool IsValid(std::string* error) const;
 };
 

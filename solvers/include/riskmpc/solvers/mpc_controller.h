@@ -43,7 +43,7 @@ class MpcController final : public Controller {
     std::string name = "dr-ut-mpc";
     std::string propagation = "ut";
     std::string risk = "dr_cvar_bound";
-    std::string solver = "ceres_al";
+    std::string solver = "sqp";
     bool learning = true;  // false: nominal model only (Vanilla-MPC)
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
