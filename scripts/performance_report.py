@@ -61,13 +61,22 @@ def main():
     raw = {}
     raw["mpc_steps"] = run(os.path.join(b, "mpc_benchmark"), "BM_ControlStep", args.min_time, args.repetitions)
     raw["mpc_solve"] = run(os.path.join(b, "mpc_benchmark"),
-                           "BM_Solve/ut/dr_cvar_bound/ceres_al|BM_Propagate/ut", args.min_time, args.repetitions)
+                           "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al|ceres_penalty|ipopt)/K:30/M:50|"
+                           "BM_Solve/ut/dr_cvar_bound/sqp|BM_Propagate/ut", args.min_time, args.repetitions)
     raw["gp"] = run(os.path.join(b, "gp_benchmark"),
                     "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
                     args.min_time, args.repetitions)
     med = {}
     for r in raw.values():
         med.update(medians(r))
+    # Control steps: the median over the 150 timed steps of the segment (the
+    # benchmark's counter, in ms), median over the repetitions.
+    step = {}
+    for bm in raw["mpc_steps"]["benchmarks"]:
+        if bm.get("aggregate_name", "median") != "median":
+            continue
+        name = bm.get("run_name", bm["name"]).replace("/iterations:1", "")
+        step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages")}
     with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
         json.dump(raw, f, indent=1)
 
@@ -86,13 +95,18 @@ def main():
     def verdict(ok):
         return "met" if ok else "**not met**"
 
-    dr = g("BM_ControlStep/dr-ut-mpc")
-    van = g("BM_ControlStep/vanilla-mpc")
-    ip = g("BM_ControlStep/dr-ut-mpc@ipopt")
-    pen = g("BM_ControlStep/dr-ut-mpc@ceres_penalty")
-    s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
-    s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
-    s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
+    def sm(name):  # median step time in microseconds
+        v = step.get("BM_ControlStep/" + name, {}).get("median_ms")
+        return None if v is None else v * 1e3
+
+    dr = sm("dr-ut-mpc")
+    van = sm("vanilla-mpc")
+    ip = sm("dr-ut-mpc@ipopt")
+    pen = sm("dr-ut-mpc@ceres_penalty")
+    al = sm("dr-ut-mpc@ceres_al")
+    s30 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:30/M:50")
+    s60 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:60/M:50")
+    s200 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:30/M:200")
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -116,33 +130,47 @@ def main():
         f"Machine: {os.cpu_count()} cores, {cpu}; shared with other work while measured,",
         "so the ratios (measured in the same run) mean more than the absolute times.",
         f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
-        "(each figure is the mean over a benchmark run's iterations, the median over repetitions; wall time).",
+        "(control steps: the median over 150 timed steps of one closed-loop segment, steps 60 to 210 of seed 3,",
+        "median over the repetitions; other figures: the mean over a benchmark run's iterations, median over",
+        "repetitions; wall time). The presets solve with `sqp`, 6 iterations per stage.",
         "",
         "## Targets",
         "",
         "| target | measured | verdict |",
         "|---|---|---|",
         f"| DR-UT-MPC control step (window update, obstacle forecast, solve), K = 30, M = 50, `intersection_left_turn`: <= 5 ms | {ms(dr)} | {verdict(dr is not None and dr <= 5000)} |",
-        f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(dr)} = {ratio(ip, dr)}x | {verdict(ip is not None and dr is not None and ip >= 10 * dr)} |",
+        f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(al)} = {ratio(ip, al)}x | {verdict(ip is not None and al is not None and ip >= 10 * al)} |",
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
-        f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
+        f"| (not a target) `sqp`, the presets' solver, against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(dr)} = {ratio(ip, dr)}x | - |",
+        f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, sqp) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
         "",
-        "| preset | mean per step (median of the repetitions) |",
-        "|---|---|",
+        "| preset | median per step | p95 | mean | fallback stages of 150 |",
+        "|---|---|---|---|---|",
     ]
-    for m in ["vanilla-mpc", "mean-mpc", "cvar-mpc", "dr-ut-mpc", "dr-ut-mpc@ceres_penalty", "dr-ut-mpc@ipopt"]:
-        lines.append(f"| {m} | {ms(g('BM_ControlStep/' + m))} |")
+    for m in sorted(step):
+        v = step[m]
+        fmtv = lambda x: "-" if x is None else f"{x:.2f} ms"
+        fb = v.get("fallback_stages")
+        lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
+                     f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
-              "| K | M | warm-started solve | iterations | propagation |", "|---|---|---|---|---|"]
+              "| K | M | warm-started solve (sqp) | iterations | propagation |", "|---|---|---|---|---|"]
     for k, m in [(10, 50), (30, 25), (30, 50), (30, 100), (30, 200), (60, 50)]:
-        sname = f"BM_Solve/ut/dr_cvar_bound/ceres_al/K:{k}/M:{m}"
+        sname = f"BM_Solve/ut/dr_cvar_bound/sqp/K:{k}/M:{m}"
         it = counters(raw["mpc_solve"], sname, "iterations")
         lines.append(f"| {k} | {m} | {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} | {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
+    lines += ["", "## One warm-started solve of the fixed DR-UT-MPC instance per solver (K = 30, M = 50)", "",
+              "| solver | solve | iterations | evaluations |", "|---|---|---|---|"]
+    for sv in ["sqp", "ceres_al", "ceres_penalty", "ipopt"]:
+        sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/K:30/M:50"
+        it = counters(raw["mpc_solve"], sname, "iterations")
+        ev = counters(raw["mpc_solve"], sname, "evaluations")
+        lines.append(f"| {sv} | {ms(g(sname))} | {'-' if it is None else f'{it:.0f}'} | {'-' if ev is None else f'{ev:.0f}'} |")
     lines += ["", "## Gaussian process (`gp_benchmark`)", "", "| benchmark | median |", "|---|---|"]
     for n in sorted(k for k in med if k.startswith("BM_Gp") or k.startswith("BM_Sparse")):
         lines.append(f"| `{n}` | {us(med[n])} |")

@@ -52,8 +52,10 @@ class MpcController final : public Controller {
     double accept_violation = 0.05;
     // After a failed solve the last accepted plan is followed for at most
     // this many stages; then the controller brakes. An old open-loop plan
-    // ignores what the obstacle did since.
-    int fallback_plan_stages = 3;
+    // ignores what the obstacle did since: in the intersection runs where
+    // the cautious methods collided with 3 stages, the stale plan's mild
+    // deceleration delayed full braking by 3 steps (docs/results.md).
+    int fallback_plan_stages = 1;
     PropagatorOptions propagator;
     RiskOptions risk_options;
     NlpSolverOptions solver_options = DefaultSolverOptions();
