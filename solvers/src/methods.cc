@@ -19,23 +19,25 @@ struct Preset {
   bool learning;
 };
 
-// The paper's four methods (Sec. V-A), all solved with sqp by default.
+// The paper's four methods (Sec. V-A), all solved with ceres_al by default.
 constexpr Preset kPresets[] = {
     {"vanilla-mpc", "ut", "mean", false},
     {"mean-mpc", "ut", "mean", true},
     {"cvar-mpc", "ut", "cvar_moment", true},
     {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
 };
-constexpr const char* kDefaultSolver = "sqp";
+// ceres_al, not sqp: in 20-seed runs of the four scenarios the sqp loop (6
+// iterations per stage) was three times faster per step but collided more
+// often (docs/results.md, "Solvers in the loop").
+constexpr const char* kDefaultSolver = "ceres_al";
 
 // Per-stage iteration budget of the closed loop. An sqp iteration is one
-// evaluation with Jacobians, a QP and a line search, and from the shifted
-// plan 6 of them reach the acceptance violation in nearly every stage; a
-// Ceres or IPOPT iteration is a single trust-region or barrier step.
+// evaluation with Jacobians, a QP and a line search (a real-time iteration
+// of 6); a Ceres or IPOPT iteration is a single trust-region or barrier step.
 int StageIterationBudget(const std::string& solver) {
   return solver == "sqp"
-             ? MpcController::Options::DefaultSolverOptions().max_iterations
-             : 20;
+             ? 6
+             : MpcController::Options::DefaultSolverOptions().max_iterations;
 }
 
 std::string Join(const std::vector<std::string>& v) {

@@ -26,13 +26,11 @@ bool AllFinite(const Observation& obs) {
 
 NlpSolverOptions MpcController::Options::DefaultSolverOptions() {
   NlpSolverOptions o;
-  // Real-time iteration budget of the default solver, sqp: warm-started
-  // from the shifted plan, a few Gauss-Newton SQP iterations per stage get
-  // within a fraction of a percent of the optimum, and the next stage
-  // continues from there; a feasible plan at the cap is applied. A Ceres or
-  // IPOPT iteration is a single trust-region or barrier step: the presets
-  // give those 20 (methods.cc).
-  o.max_iterations = 6;
+  // Real-time iteration budget: warm-started from the shifted plan, a few
+  // Gauss-Newton iterations per stage get within a fraction of a percent of
+  // the optimum, and the next stage continues from there; a feasible plan
+  // at the cap is applied. The presets give sqp 6 (methods.cc).
+  o.max_iterations = 20;
   o.max_time_seconds = 2.0;  // a safety net: the iteration cap binds
   // sqp: a relative decrease of 1e-6 of a tracking cost is far below what
   // the next stage's re-solve changes; the Gauss-Newton tail is not worth

@@ -43,7 +43,7 @@ class MpcController final : public Controller {
     std::string name = "dr-ut-mpc";
     std::string propagation = "ut";
     std::string risk = "dr_cvar_bound";
-    std::string solver = "sqp";
+    std::string solver = "ceres_al";
     bool learning = true;  // false: nominal model only (Vanilla-MPC)
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
@@ -52,10 +52,8 @@ class MpcController final : public Controller {
     double accept_violation = 0.05;
     // After a failed solve the last accepted plan is followed for at most
     // this many stages; then the controller brakes. An old open-loop plan
-    // ignores what the obstacle did since: in the intersection runs where
-    // the cautious methods collided with 3 stages, the stale plan's mild
-    // deceleration delayed full braking by 3 steps (docs/results.md).
-    int fallback_plan_stages = 1;
+    // ignores what the obstacle did since.
+    int fallback_plan_stages = 3;
     PropagatorOptions propagator;
     RiskOptions risk_options;
     NlpSolverOptions solver_options = DefaultSolverOptions();
