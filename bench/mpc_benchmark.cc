@@ -251,7 +251,7 @@ void RegisterAll() {
   std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
                                     "dr-ut-mpc"};
   for (const std::string& s : NlpSolverNames()) {
-    if (s != "sqp") steps.push_back("dr-ut-mpc@" + s);
+    if (s != "ceres_al") steps.push_back("dr-ut-mpc@" + s);
   }
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),

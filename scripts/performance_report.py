@@ -62,7 +62,7 @@ def main():
     raw["mpc_steps"] = run(os.path.join(b, "mpc_benchmark"), "BM_ControlStep", args.min_time, args.repetitions)
     raw["mpc_solve"] = run(os.path.join(b, "mpc_benchmark"),
                            "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al|ceres_penalty|ipopt)/K:30/M:50|"
-                           "BM_Solve/ut/dr_cvar_bound/sqp|BM_Propagate/ut", args.min_time, args.repetitions)
+                           "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al)|BM_Propagate/ut", args.min_time, args.repetitions)
     raw["gp"] = run(os.path.join(b, "gp_benchmark"),
                     "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
                     args.min_time, args.repetitions)
@@ -103,10 +103,11 @@ def main():
     van = sm("vanilla-mpc")
     ip = sm("dr-ut-mpc@ipopt")
     pen = sm("dr-ut-mpc@ceres_penalty")
-    al = sm("dr-ut-mpc@ceres_al")
-    s30 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:30/M:50")
-    s60 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:60/M:50")
-    s200 = g("BM_Solve/ut/dr_cvar_bound/sqp/K:30/M:200")
+    al = dr  # the presets solve with ceres_al
+    sq = sm("dr-ut-mpc@sqp")
+    s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
+    s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
+    s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -132,7 +133,7 @@ def main():
         f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
         "(control steps: the median over 150 timed steps of one closed-loop segment, steps 60 to 210 of seed 3,",
         "median over the repetitions; other figures: the mean over a benchmark run's iterations, median over",
-        "repetitions; wall time). The presets solve with `sqp`, 6 iterations per stage.",
+        "repetitions; wall time). The presets solve with `ceres_al` (20 iterations per stage); `@sqp` with 6.",
         "",
         "## Targets",
         "",
@@ -142,8 +143,8 @@ def main():
         f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(al)} = {ratio(ip, al)}x | {verdict(ip is not None and al is not None and ip >= 10 * al)} |",
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
-        f"| (not a target) `sqp`, the presets' solver, against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(dr)} = {ratio(ip, dr)}x | - |",
-        f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, sqp) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
+        f"| (not a target) `sqp` against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(sq)} = {ratio(ip, sq)}x | - |",
+        f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
         "",
@@ -159,11 +160,15 @@ def main():
         lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
                      f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
-              "| K | M | warm-started solve (sqp) | iterations | propagation |", "|---|---|---|---|---|"]
+              "| K | M | ceres_al solve | iterations | sqp solve | iterations | propagation |",
+              "|---|---|---|---|---|---|---|"]
     for k, m in [(10, 50), (30, 25), (30, 50), (30, 100), (30, 200), (60, 50)]:
-        sname = f"BM_Solve/ut/dr_cvar_bound/sqp/K:{k}/M:{m}"
-        it = counters(raw["mpc_solve"], sname, "iterations")
-        lines.append(f"| {k} | {m} | {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} | {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
+        row = f"| {k} | {m} |"
+        for sv in ["ceres_al", "sqp"]:
+            sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/K:{k}/M:{m}"
+            it = counters(raw["mpc_solve"], sname, "iterations")
+            row += f" {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} |"
+        lines.append(row + f" {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
     lines += ["", "## One warm-started solve of the fixed DR-UT-MPC instance per solver (K = 30, M = 50)", "",
               "| solver | solve | iterations | evaluations |", "|---|---|---|---|"]
     for sv in ["sqp", "ceres_al", "ceres_penalty", "ipopt"]:

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "builtin_nlp_solvers.h"
@@ -293,6 +294,12 @@ class IpoptSolver final : public NlpSolver {
                             warm->upper_bound_multipliers.size() == n &&
                             warm->upper_bound_multipliers.allFinite();
 
+    // IPOPT 3.11's linear solver (MUMPS, Fortran) keeps global state, and
+    // two solves at once in one process crash (ablation --jobs=2). Solves
+    // are serialised; other threads' work (propagation in other plugins,
+    // the simulation) still runs in parallel.
+    static std::mutex ipopt_mutex;
+    std::lock_guard<std::mutex> lock(ipopt_mutex);
     // No console journal: nothing is printed, whatever print_level says.
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app =
         new Ipopt::IpoptApplication(/*create_console_out=*/options_.verbose);

@@ -621,6 +621,28 @@ INSTANTIATE_TEST_SUITE_P(LocalSolvers, AgreesWithIpopt,
                          ::testing::Values("ceres_al", "sqp"),
                          [](const auto& info) { return info.param; });
 
+// IPOPT 3.11's MUMPS keeps global state: solves from two threads at once
+// crashed the ablation runner with --jobs=2 before they were serialised.
+TEST(IpoptSolver, SolvesFromTwoThreadsAtOnce) {
+  NlpSolverOptions options = TestOptions();
+  options.max_iterations = 500;
+  std::vector<double> costs(2, 0.0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) {
+    threads.emplace_back([&, t] {
+      auto solver = MakeSolver("ipopt", options);
+      DoubleIntegratorMpc problem;
+      for (int i = 0; i < 10; ++i) {
+        Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+        costs[t] = solver->Solve(problem, z.data(), nullptr).cost;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_GT(costs[0], 0.0);
+  EXPECT_DOUBLE_EQ(costs[0], costs[1]);
+}
+
 // The alternative Ceres and IPOPT configurations reach the same optimum.
 TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   DoubleIntegratorMpc problem;
