@@ -56,9 +56,21 @@ def main():
     ap.add_argument("--repetitions", type=int, default=3)
     ap.add_argument("--notes", default="docs/performance_notes.md",
                     help="markdown appended after the tables (the profile's findings)")
+    ap.add_argument("--from_json", default="",
+                    help="re-render the page from a saved performance.json instead of running")
     args = ap.parse_args()
     b = os.path.join(args.build, "bench")
     raw = {}
+    if args.from_json:
+        with open(args.from_json) as f:
+            raw = json.load(f)
+    else:
+        collect(raw, b, args)
+    render(raw, args)
+    return 0
+
+
+def collect(raw, b, args):
     raw["mpc_steps"] = run(os.path.join(b, "mpc_benchmark"), "BM_ControlStep", args.min_time, args.repetitions)
     raw["mpc_solve"] = run(os.path.join(b, "mpc_benchmark"),
                            "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al|ceres_penalty|ipopt)/K:30/M:50|"
@@ -66,6 +78,11 @@ def main():
     raw["gp"] = run(os.path.join(b, "gp_benchmark"),
                     "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
                     args.min_time, args.repetitions)
+    with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
+        json.dump(raw, f, indent=1)
+
+
+def render(raw, args):
     med = {}
     for r in raw.values():
         med.update(medians(r))
@@ -77,8 +94,6 @@ def main():
             continue
         name = bm.get("run_name", bm["name"]).replace("/iterations:1", "")
         step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages")}
-    with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
-        json.dump(raw, f, indent=1)
 
     def g(name):
         return med.get(name)
@@ -186,7 +201,6 @@ def main():
     with open(args.out, "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))
-    return 0
 
 
 if __name__ == "__main__":
