@@ -40,19 +40,13 @@ class CeresAlSolver final : public NlpSolver {
         problem, options_.constraint_tolerance, SolverSummary(), z,
         [&](NlpEvaluator* evaluator, double* z, SolverSummary* summary) {
           WallTimer timer;
-          const int m = evaluator->num_constraints();
-          Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+          Eigen::VectorXd lambda =
+              WarmMultipliers(warm, evaluator->num_constraints());
           double rho = options_.al_initial_penalty;
-          if (warm != nullptr) {
-            if (warm->multipliers.size() == m &&
-                warm->multipliers.allFinite()) {
-              lambda = warm->multipliers.cwiseMax(0.0);
-            }
-            if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
-              rho =
-                  std::min(std::max(warm->penalty, options_.al_initial_penalty),
+          if (warm != nullptr && std::isfinite(warm->penalty) &&
+              warm->penalty > 0.0) {
+            rho = std::min(std::max(warm->penalty, options_.al_initial_penalty),
                            options_.al_max_penalty);
-            }
           }
           Run(evaluator, z, &lambda, &rho, summary, timer);
           if (warm != nullptr &&
@@ -76,9 +70,10 @@ class CeresAlSolver final : public NlpSolver {
         summary->termination = iterations_left <= 0
                                    ? SolverTermination::kMaxIterations
                                    : SolverTermination::kMaxTime;
-        Finish(
-            evaluator, z, summary,
-            "cap reached before outer iteration " + std::to_string(outer + 1));
+        FinishAt(
+            evaluator,
+            "cap reached before outer iteration " + std::to_string(outer + 1),
+            z, summary);
         return;
       }
       const Eigen::VectorXd shift = *lambda / *rho;
@@ -105,13 +100,8 @@ class CeresAlSolver final : public NlpSolver {
       const double violation = p->violation;
       const Eigen::VectorXd next_lambda =
           (*lambda + *rho * p->constraints).cwiseMax(0.0);
-      // Complementarity: a constraint with a positive multiplier must be
-      // active (c_i ~ 0); an inactive one must have lambda_i ~ 0.
-      double complementarity = 0.0;
-      for (int i = 0; i < p->constraints.size(); ++i) {
-        complementarity = std::max(
-            complementarity, std::min(next_lambda[i], -p->constraints[i]));
-      }
+      const double complementarity =
+          Complementarity(p->constraints, next_lambda);
       *lambda = next_lambda;
       const bool overall_cap_hit =
           summary->iterations >= options_.max_iterations ||
@@ -124,13 +114,13 @@ class CeresAlSolver final : public NlpSolver {
             inner.outcome == PenalizedSolveResult::Outcome::kMaxIterations
                 ? SolverTermination::kMaxIterations
                 : SolverTermination::kMaxTime;
-        Finish(evaluator, z, summary, "ceres: " + inner.message);
+        FinishAt(evaluator, "ceres: " + inner.message, z, summary);
         return;
       }
       if (violation <= tol && complementarity <= tol &&
           Stationary(evaluator, z, next_lambda)) {
         summary->termination = SolverTermination::kConverged;
-        Finish(evaluator, z, summary, "ceres: " + inner.message);
+        FinishAt(evaluator, "ceres: " + inner.message, z, summary);
         return;
       }
       if (violation > kSufficientDecrease * previous_violation) {
@@ -145,14 +135,14 @@ class CeresAlSolver final : public NlpSolver {
       }
       if (violation > tol && stalled >= kMaxStalledOuterIterations) {
         summary->termination = SolverTermination::kInfeasible;
-        Finish(evaluator, z, summary,
-               "violation stalled at the maximal penalty");
+        FinishAt(evaluator, "violation stalled at the maximal penalty", z,
+                 summary);
         return;
       }
       previous_violation = violation;
     }
     summary->termination = SolverTermination::kMaxIterations;
-    Finish(evaluator, z, summary, "al_max_outer_iterations reached");
+    FinishAt(evaluator, "al_max_outer_iterations reached", z, summary);
     if (summary->termination != SolverTermination::kFailed) {
       summary->termination = summary->max_violation > tol
                                  ? SolverTermination::kInfeasible
@@ -170,16 +160,6 @@ class CeresAlSolver final : public NlpSolver {
     return p != nullptr && RelativeStationarity(*p, lambda, evaluator->lower(),
                                                 evaluator->upper()) <=
                                options_.al_stationarity_tolerance;
-  }
-
-  // Fills cost and violation at z; kFailed if z cannot be evaluated.
-  void Finish(NlpEvaluator* evaluator, double* z, SolverSummary* summary,
-              const std::string& message) const {
-    if (!FillSummaryAt(evaluator, z, summary)) {
-      FinishFailed(evaluator, "returned point cannot be evaluated", z, summary);
-      return;
-    }
-    summary->message = message;
   }
 
   const NlpSolverOptions options_;

@@ -141,6 +141,31 @@ double RelativeStationarity(const NlpEvaluator::Point& p,
   return worst / scale;
 }
 
+double Complementarity(const Eigen::VectorXd& c, const Eigen::VectorXd& y) {
+  double worst = 0.0;
+  for (int i = 0; i < c.size(); ++i) {
+    worst = std::max(worst, std::min(y[i], -c[i]));
+  }
+  return worst;
+}
+
+Eigen::VectorXd WarmMultipliers(const SolverWarmStart* warm, int m) {
+  if (warm != nullptr && warm->multipliers.size() == m &&
+      warm->multipliers.allFinite()) {
+    return warm->multipliers.cwiseMax(0.0);
+  }
+  return Eigen::VectorXd::Zero(m);
+}
+
+void FinishAt(NlpEvaluator* evaluator, const std::string& message, double* z,
+              SolverSummary* summary) {
+  if (!FillSummaryAt(evaluator, z, summary)) {
+    FinishFailed(evaluator, "returned point cannot be evaluated", z, summary);
+    return;
+  }
+  summary->message = message;
+}
+
 void FinishFailed(NlpEvaluator* evaluator, const std::string& message,
                   double* z, SolverSummary* summary) {
   summary->termination = SolverTermination::kFailed;

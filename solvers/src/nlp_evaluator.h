@@ -113,6 +113,19 @@ double RelativeStationarity(const NlpEvaluator::Point& p,
                             const Eigen::VectorXd& lower,
                             const Eigen::VectorXd& upper);
 
+// A positive multiplier needs an active constraint: max_i min(y_i, -c_i)
+// (0 at a complementary pair).
+double Complementarity(const Eigen::VectorXd& c, const Eigen::VectorXd& y);
+
+// The warm start's constraint multipliers clamped to >= 0 when they fit m
+// constraints and are finite, else zeros (a cold start).
+Eigen::VectorXd WarmMultipliers(const SolverWarmStart* warm, int m);
+
+// Ends a solve at z with `message`: fills cost and violation, or ends it as
+// failed when z cannot be evaluated. The termination is the caller's.
+void FinishAt(NlpEvaluator* evaluator, const std::string& message, double* z,
+              SolverSummary* summary);
+
 // Ends a failed solve: writes the best point seen (or the projected warm
 // start, already in z) to z and fills the summary as kFailed.
 void FinishFailed(NlpEvaluator* evaluator, const std::string& message,

@@ -35,15 +35,6 @@ double PositivePartSum(const Eigen::VectorXd& c) {
   return c.size() > 0 ? c.cwiseMax(0.0).sum() : 0.0;
 }
 
-// A positive multiplier needs an active constraint: max_i min(y_i, -c_i).
-double Complementarity(const Eigen::VectorXd& c, const Eigen::VectorXd& y) {
-  double worst = 0.0;
-  for (int i = 0; i < c.size(); ++i) {
-    worst = std::max(worst, std::min(y[i], -c[i]));
-  }
-  return worst;
-}
-
 class SqpSolver final : public NlpSolver {
  public:
   explicit SqpSolver(const NlpSolverOptions& options) : options_(options) {}
@@ -56,17 +47,12 @@ class SqpSolver final : public NlpSolver {
         problem, options_.constraint_tolerance, SolverSummary(), z,
         [&](NlpEvaluator* evaluator, double* z, SolverSummary* summary) {
           WallTimer timer;
-          const int m = evaluator->num_constraints();
-          Eigen::VectorXd lambda = Eigen::VectorXd::Zero(m);
+          Eigen::VectorXd lambda =
+              WarmMultipliers(warm, evaluator->num_constraints());
           double nu = 0.0;
-          if (warm != nullptr) {
-            if (warm->multipliers.size() == m &&
-                warm->multipliers.allFinite()) {
-              lambda = warm->multipliers.cwiseMax(0.0);
-            }
-            if (std::isfinite(warm->penalty) && warm->penalty > 0.0) {
-              nu = warm->penalty;
-            }
+          if (warm != nullptr && std::isfinite(warm->penalty) &&
+              warm->penalty > 0.0) {
+            nu = warm->penalty;
           }
           Run(evaluator, z, &lambda, &nu, summary, timer);
           summary->outer_iterations = summary->iterations > 0 ? 1 : 0;
@@ -122,10 +108,11 @@ class SqpSolver final : public NlpSolver {
                                : iteration >= options_.max_iterations
                                    ? SolverTermination::kMaxIterations
                                    : SolverTermination::kMaxTime;
-        Finish(evaluator, z_ptr, summary,
-               iteration >= options_.max_iterations
-                   ? "max_iterations reached"
-                   : "max_time_seconds reached");
+        FinishAt(evaluator,
+                 iteration >= options_.max_iterations
+                     ? "max_iterations reached"
+                     : "max_time_seconds reached",
+                 z_ptr, summary);
         return;
       }
       const double elastic =
@@ -138,7 +125,7 @@ class SqpSolver final : public NlpSolver {
         summary->termination = violation > tol
                                    ? SolverTermination::kInfeasible
                                    : SolverTermination::kMaxIterations;
-        Finish(evaluator, z_ptr, summary, qp_result.message);
+        FinishAt(evaluator, qp_result.message, z_ptr, summary);
         return;
       }
       // Copies: a second-order correction re-uses the QP's buffers.
@@ -154,7 +141,7 @@ class SqpSolver final : public NlpSolver {
                                     options_.sqp_stationarity_tolerance))) {
         *lambda = y;
         summary->termination = SolverTermination::kConverged;
-        Finish(evaluator, z_ptr, summary, "converged");
+        FinishAt(evaluator, "converged", z_ptr, summary);
         return;
       }
 
@@ -175,7 +162,7 @@ class SqpSolver final : public NlpSolver {
           -slope <= options_.sqp_decrease_tolerance * (1.0 + cost)) {
         *lambda = y;
         summary->termination = SolverTermination::kConverged;
-        Finish(evaluator, z_ptr, summary, "converged (predicted decrease)");
+        FinishAt(evaluator, "converged (predicted decrease)", z_ptr, summary);
         return;
       }
       double alpha = 1.0;
@@ -238,8 +225,9 @@ class SqpSolver final : public NlpSolver {
         summary->termination = violation > tol
                                    ? SolverTermination::kInfeasible
                                    : SolverTermination::kMaxIterations;
-        Finish(evaluator, z_ptr, summary,
-               "line search found no decrease of the merit function");
+        FinishAt(evaluator,
+                 "line search found no decrease of the merit function", z_ptr,
+                 summary);
         return;
       }
       z = trial;
@@ -252,15 +240,6 @@ class SqpSolver final : public NlpSolver {
         return;
       }
     }
-  }
-
-  void Finish(NlpEvaluator* evaluator, double* z, SolverSummary* summary,
-              const std::string& message) const {
-    if (!FillSummaryAt(evaluator, z, summary)) {
-      FinishFailed(evaluator, "returned point cannot be evaluated", z, summary);
-      return;
-    }
-    summary->message = message;
   }
 
   const NlpSolverOptions options_;
