@@ -321,10 +321,10 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     const Vector& l = block.hyper.lengthscales;
     block.inv_lengthscales = l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
                                            : Vector((1.0 / l.array()).matrix());
-    block.points = Matrix::Zero(d, capacity_);
+    block.points = Matrix::Zero(capacity_, d);
     for (int i = 0; i < n; ++i) {
-      block.points.col(i) =
-          (z_.col(i).array() * block.inv_lengthscales.array()).matrix();
+      block.points.row(i) =
+          (z_.col(i).array() * block.inv_lengthscales.array()).transpose();
     }
     // Factor in place in the capacity-sized storage (no temporaries: this
     // runs at every refit).
@@ -334,17 +334,11 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     const double mean_diag = sf2 + block.hyper.noise_variance;
     double jitter = 0.0;
     for (;;) {
-      const double* pts = block.points.data();
+      double q[kMaxInputDim];
       for (int c = 0; c < n; ++c) {
+        for (int j = 0; j < d; ++j) q[j] = block.points(c, j);
+        internal::RbfVector(q, block.points, n, sf2, &kl(0, c));
         kl(c, c) = mean_diag + jitter;
-        for (int r = c + 1; r < n; ++r) {
-          double r2 = 0.0;
-          for (int j = 0; j < d; ++j) {
-            const double t = pts[r * d + j] - pts[c * d + j];
-            r2 += t * t;
-          }
-          kl(r, c) = sf2 * std::exp(-0.5 * r2);
-        }
       }
       Eigen::LLT<Eigen::Ref<Matrix>> llt(kl);
       if (llt.info() == Eigen::Success && (kl.diagonal().array() > 0.0).all()) {
@@ -440,7 +434,10 @@ bool GaussianProcess::Slide(const double* x, const double* y,
       t_.row(i) = t_.row(i + 1);
     }
     for (Block& block : blocks_) {
-      for (int i = 0; i < m; ++i) block.points.col(i) = block.points.col(i + 1);
+      for (int j = 0; j < d; ++j) {
+        double* col = block.points.col(j).data();
+        for (int i = 0; i < m; ++i) col[i] = col[i + 1];
+      }
       internal::Scratch scratch(m, 1);
       double* l21 = scratch.vec(0);
       for (int i = 0; i < m; ++i) l21[i] = block.factor(i + 1, 0);
@@ -461,11 +458,14 @@ bool GaussianProcess::Slide(const double* x, const double* y,
   for (int o = 0; o < p; ++o) t_(n, o) = (y[o] - y_mean_(o)) / y_scale_(o);
   bool added = true;
   for (Block& block : blocks_) {
-    block.points.col(n) = (z.array() * block.inv_lengthscales.array()).matrix();
+    double q[kMaxInputDim];
+    for (int j = 0; j < d; ++j) {
+      q[j] = zbuf[j] * block.inv_lengthscales(j);
+      block.points(n, j) = q[j];
+    }
     internal::Scratch scratch(n, 1);
     double* kv = scratch.vec(0);
-    internal::RbfVector(block.points.col(n).data(), block.points, n,
-                        block.hyper.signal_variance, kv);
+    internal::RbfVector(q, block.points, n, block.hyper.signal_variance, kv);
     Eigen::Map<Vector> c(kv, n);
     block.factor.topLeftCorner(n, n)
         .triangularView<Eigen::Lower>()

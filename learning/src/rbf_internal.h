@@ -33,38 +33,31 @@ class Scratch {
   int n_;
 };
 
-// k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (d x n) and q already divided by
-// the lengthscales.
+// k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
+// is row i) and q already divided by the lengthscales. One column per input
+// dimension, so every loop runs down contiguous memory and vectorises.
 inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
                       double* k) {
-  const int d = static_cast<int>(points.rows());
-  const double* p = points.data();
-  for (int i = 0; i < n; ++i, p += d) {
-    double r2 = 0.0;
-    for (int j = 0; j < d; ++j) {
-      const double t = q[j] - p[j];
-      r2 += t * t;
-    }
-    k[i] = -0.5 * r2;
+  const int d = static_cast<int>(points.cols());
+  Eigen::Map<Eigen::ArrayXd> r2(k, n);
+  r2 = (points.col(0).head(n).array() - q[0]).square();
+  for (int j = 1; j < d; ++j) {
+    r2 += (points.col(j).head(n).array() - q[j]).square();
   }
   // Eigen's vectorised exp: several times faster than n calls to std::exp,
   // and the exponentials dominate prediction at small M.
-  Eigen::Map<Eigen::ArrayXd> kv(k, n);
-  kv = sf2 * kv.exp();
+  r2 = sf2 * (-0.5 * r2).exp();
 }
 
-// With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ji - q_j sum c.
+// With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.
 inline void RbfGradient(const double* q, const Matrix& points, int n,
                         const double* c, double* g) {
-  const int d = static_cast<int>(points.rows());
-  double sum_c = 0.0;
-  for (int j = 0; j < d; ++j) g[j] = 0.0;
-  const double* p = points.data();
-  for (int i = 0; i < n; ++i, p += d) {
-    sum_c += c[i];
-    for (int j = 0; j < d; ++j) g[j] += c[i] * p[j];
+  const int d = static_cast<int>(points.cols());
+  Eigen::Map<const Vector> cv(c, n);
+  const double sum_c = cv.sum();
+  for (int j = 0; j < d; ++j) {
+    g[j] = points.col(j).head(n).dot(cv) - q[j] * sum_c;
   }
-  for (int j = 0; j < d; ++j) g[j] -= q[j] * sum_c;
 }
 
 inline std::string Num(double v) {

@@ -106,9 +106,9 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
                         ? Vector::Constant(d, 1.0 / hyper.lengthscales(0))
                         : Vector((1.0 / hyper.lengthscales.array()).matrix());
   auto scaled = [&](const Matrix& a) {
-    Matrix out(d, a.rows());
+    Matrix out(a.rows(), d);
     for (int i = 0; i < a.rows(); ++i) {
-      for (int j = 0; j < d; ++j) out(j, i) = (a(i, j) - xm(j)) / xs(j) * il(j);
+      for (int j = 0; j < d; ++j) out(i, j) = (a(i, j) - xm(j)) / xs(j) * il(j);
     }
     return out;
   };
@@ -121,11 +121,14 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   const double sn = std::sqrt(sn2);
 
   Matrix kuu(m, m), kuf(m, n);
+  Vector q(d);
   for (int b = 0; b < m; ++b) {
-    internal::RbfVector(pu.col(b).data(), pu, m, sf2, kuu.col(b).data());
+    q = pu.row(b).transpose();
+    internal::RbfVector(q.data(), pu, m, sf2, kuu.col(b).data());
   }
   for (int i = 0; i < n; ++i) {
-    internal::RbfVector(pf.col(i).data(), pu, m, sf2, kuf.col(i).data());
+    q = pf.row(i).transpose();
+    internal::RbfVector(q.data(), pu, m, sf2, kuf.col(i).data());
   }
   kuu.diagonal().array() += options_.jitter * sf2;
   Eigen::LLT<Matrix> llt_u(kuu);

@@ -145,7 +145,7 @@ class GaussianProcess {
     std::vector<int> outputs;
     GpHyperparameters hyper;
     Vector inv_lengthscales;  // d
-    Matrix points;            // d x capacity: z / l
+    Matrix points;            // capacity x d: z / l, point i in row i
     Matrix factor;            // capacity x capacity, lower
     Matrix alpha;             // capacity x outputs.size()
     double jitter = 0.0;

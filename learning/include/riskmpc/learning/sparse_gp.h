@@ -66,7 +66,7 @@ class SparseGp {
   int input_dim_ = 0, output_dim_ = 0, num_inducing_ = 0;
   GpHyperparameters hyper_;
   Vector inv_lengthscales_, x_mean_, x_scale_, y_mean_, y_scale_;
-  Matrix points_;  // d x m, standardised Z / l
+  Matrix points_;  // m x d, standardised Z / l, inducing input i in row i
   Matrix lu_;      // chol(Kuu + jitter)
   Matrix lb_;      // chol(I + A A^T), A = Lu^-1 Kuf / sn
   Matrix alpha_;   // m x p
