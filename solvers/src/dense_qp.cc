@@ -88,6 +88,7 @@ DenseQp::Result DenseQp::Solve(
   const double tol = options_.tolerance;
   Eigen::VectorXd rc1, rc2, rcu, rcl;
   double best_error = std::numeric_limits<double>::infinity();
+  int stall = 0;  // iterations since the KKT error last fell by 10 %
   for (int it = 0; it < options_.max_iterations; ++it) {
     result.iterations = it;
     // Residuals of the KKT system.
@@ -135,6 +136,10 @@ DenseQp::Result DenseQp::Solve(
       result.message = "dense QP: converged";
       return result;
     }
+    if (error < 0.9 * best_error)
+      stall = 0;
+    else
+      ++stall;
     if (error < best_error) {
       best_error = error;
       best_x_ = x_;
@@ -194,7 +199,11 @@ DenseQp::Result DenseQp::Solve(
     rcu.array() += dtu_.array() * dzu_.array() - target;
     rcl.array() += dtl_.array() * dzl_.array() - target;
     Direction(A, rc1, rc2, rcu, rcl);
-    const double alpha = std::min(1.0, 0.995 * MaxStep());
+    double alpha = std::min(1.0, 0.995 * MaxStep());
+    // Near-degenerate instances (a variable with almost no curvature whose
+    // Newton step spans its whole box) can make the full steps cycle between
+    // the two bounds without progress; a halved step breaks the cycle.
+    if (stall >= 2) alpha *= 0.5;
     x_ += alpha * dx_;
     s_ += alpha * ds_;
     t1_ += alpha * dt1_;

@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string>
 
 namespace riskmpc {
 namespace internal {
@@ -108,6 +111,84 @@ TEST(DenseQp, MeetsTheKktConditionsOfARandomQpWithBoxAndConstraints) {
     }
   }
   EXPECT_GT(active + (y.array() > 1e-6).count(), 0);  // not a trivial case
+}
+
+struct QpInstance {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g, b, lo, hi;
+  RowMajorMatrix A;
+  double w = 0.0;
+};
+
+bool LoadQp(const std::string& path, QpInstance* qp) {
+  std::ifstream in(path);
+  std::string line;
+  int n = -1, m = -1;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    if (n < 0) {
+      s >> n >> m >> qp->w;
+      qp->H = Eigen::MatrixXd::Zero(n, n);
+      qp->A = RowMajorMatrix::Zero(m, n);
+      qp->g.resize(n);
+      qp->b.resize(m);
+      qp->lo.resize(n);
+      qp->hi.resize(n);
+      continue;
+    }
+    std::string tag;
+    int i = 0, j = 0;
+    s >> tag >> i;
+    if (tag == "H") {
+      s >> j >> qp->H(i, j);
+      qp->H(j, i) = qp->H(i, j);
+    } else if (tag == "A") {
+      s >> j >> qp->A(i, j);
+    } else if (tag == "g") {
+      s >> qp->g[i];
+    } else if (tag == "b") {
+      s >> qp->b[i];
+    } else if (tag == "box") {
+      s >> qp->lo[i] >> qp->hi[i];
+    }
+  }
+  return n > 0;
+}
+
+// A QP of the sqp solver's first step on the benchmark's DR-UT instance.
+// Full Mehrotra steps cycled here: two steering variables jumped between
+// their bounds every other iteration until the 60-iteration cap.
+TEST(DenseQp, ConvergesOnAnMpcStepWhereFullStepsCycled) {
+  QpInstance p;
+  ASSERT_TRUE(
+      LoadQp(std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_cycling_qp.txt", &p));
+  DenseQp qp;
+  const DenseQp::Result r = qp.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, p.w);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(r.message, "dense QP: converged");
+  EXPECT_LT(r.iterations, 40);
+  const Eigen::VectorXd& x = qp.x();
+  const Eigen::VectorXd& y = qp.multipliers();
+  const Eigen::VectorXd& sl = qp.slacks();
+  const double scale = 1.0 + p.g.lpNorm<Eigen::Infinity>();
+  EXPECT_LE((p.A * x - sl - p.b).maxCoeff(), 1e-8);
+  EXPECT_GE(y.minCoeff(), -1e-9);
+  EXPECT_LE(y.maxCoeff(), p.w + 1e-6);
+  for (int i = 0; i < p.b.size(); ++i) {
+    EXPECT_LT(y[i] * (p.b[i] - p.A.row(i).dot(x) + sl[i]), 1e-8 * scale) << i;
+    EXPECT_LT((p.w - y[i]) * sl[i], 1e-8 * scale) << i;
+  }
+  const Eigen::VectorXd grad = p.H * x + p.g + p.A.transpose() * y;
+  for (int i = 0; i < p.g.size(); ++i) {
+    if (x[i] <= p.lo[i] + 1e-7) {
+      EXPECT_GE(grad[i], -1e-6 * scale) << i;
+    } else if (x[i] >= p.hi[i] - 1e-7) {
+      EXPECT_LE(grad[i], 1e-6 * scale) << i;
+    } else {
+      EXPECT_NEAR(grad[i], 0.0, 1e-6 * scale) << i;
+    }
+  }
 }
 
 // x <= -1 and x >= 1 cannot both hold: the elastic QP minimises
