@@ -33,6 +33,9 @@ class Scratch {
   int n_;
 };
 
+// Squared scaled distance beyond which the RBF kernel counts as zero.
+constexpr double kFarSquared = 1200.0;
+
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. One column per input
 // dimension, so every loop runs down contiguous memory and vectorises.
@@ -45,8 +48,11 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     r2 += (points.col(j).head(n).array() - q[j]).square();
   }
   // Eigen's vectorised exp: several times faster than n calls to std::exp,
-  // and the exponentials dominate prediction at small M.
-  r2 = sf2 * (-0.5 * r2).exp();
+  // and the exponentials dominate prediction at small M. Beyond kFarSquared
+  // the kernel is below 1e-260 sf2 and is set to zero: the exact value would
+  // soon be subnormal, and subnormal arithmetic runs about a hundred times
+  // slower (it did, at learned lengthscales far below the data's spread).
+  r2 = (r2 < kFarSquared).select(sf2 * (-0.5 * r2.min(kFarSquared)).exp(), 0.0);
 }
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.

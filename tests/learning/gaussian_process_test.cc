@@ -228,6 +228,44 @@ TEST(GaussianProcess, InterpolatesTheDataWhenNoiseIsSmall) {
   }
 }
 
+// Far from the data (in lengthscales) the kernel is set to zero before it
+// turns subnormal: the prediction is the prior, exactly, and no output is a
+// subnormal number, whose arithmetic is two orders of magnitude slower.
+TEST(GaussianProcess, PredictsThePriorFarFromTheDataWithoutSubnormals) {
+  Matrix x(2, 2), y(2, 1);
+  x << 0.0, 0.0, 1.0, 1.0;
+  y << 0.5, -0.25;
+  GpHyperparameters h = GpHyperparameters::Default(2);
+  h.lengthscales = Vector::Constant(1, 0.01);
+  h.signal_variance = 2.0;
+  h.noise_variance = 1e-4;
+  GaussianProcess gp(RawOptions());
+  ASSERT_TRUE(gp.Fit(x, y, {h}, nullptr));
+  auto normal_or_zero = [](double v) {
+    return std::fpclassify(v) != FP_SUBNORMAL && std::isfinite(v);
+  };
+  // 38.5 lengthscales from (0, 0): kernel e^-741, subnormal if computed.
+  const double far[2] = {0.385, 0.0};
+  double m, v, mj[2], vj[2];
+  ASSERT_TRUE(gp.Predict(far, &m, &v, mj, vj));
+  EXPECT_EQ(m, 0.0);
+  EXPECT_EQ(v, h.signal_variance + h.noise_variance);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_EQ(mj[j], 0.0);
+    EXPECT_EQ(vj[j], 0.0);
+  }
+  // 33 lengthscales away the kernel, e^-544.5, is still used.
+  const double near[2] = {0.33, 0.0};
+  ASSERT_TRUE(gp.Predict(near, &m, &v, mj, vj));
+  EXPECT_NE(m, 0.0);
+  EXPECT_LT(std::abs(m), 1e-200);
+  EXPECT_TRUE(normal_or_zero(m));
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_TRUE(normal_or_zero(mj[j])) << mj[j];
+    EXPECT_TRUE(normal_or_zero(vj[j])) << vj[j];
+  }
+}
+
 TEST(GaussianProcess, CanBeCalledFromTwoThreadsAtOnce) {
   Matrix x, y;
   SmoothData(50, 6, 4, 21, &x, &y);
