@@ -82,6 +82,32 @@ DenseQp::Result DenseQp::Solve(
   y1_.setConstant(m, y_start);
   y2_.setConstant(m, w - y_start);
 
+  // Row order and groups for the update of A^T S A (see the header).
+  std::vector<int> prefix(m, 0);
+  for (int r = 0; r < m; ++r) {
+    for (int c = n - 1; c >= 0; --c) {
+      if (A(r, c) != 0.0) {
+        prefix[r] = c + 1;
+        break;
+      }
+    }
+  }
+  order_.resize(m);
+  for (int r = 0; r < m; ++r) order_[r] = r;
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](int a, int c) { return prefix[a] < prefix[c]; });
+  sorted_a_.resize(m, n);
+  for (int r = 0; r < m; ++r) sorted_a_.row(r) = A.row(order_[r]);
+  group_end_.clear();
+  group_width_.clear();
+  for (int k = 1; k <= kGroups && m > 0; ++k) {
+    const int end = static_cast<int>((static_cast<long>(m) * k) / kGroups);
+    if (end == 0 || (!group_end_.empty() && end == group_end_.back())) {
+      continue;
+    }
+    group_end_.push_back(end);
+    group_width_.push_back(prefix[order_[end - 1]]);
+  }
   const int num_pairs = 2 * m + nu + nl;
   const double scale_g = 1.0 + InfNorm(g);
   const double scale_b = 1.0 + InfNorm(b);
@@ -157,8 +183,20 @@ DenseQp::Result DenseQp::Solve(
     wl_ = (zl_.array() / tl_.array()).matrix();
     m_ = H;
     if (m > 0) {
-      scaled_a_ = sdiag_.cwiseSqrt().asDiagonal() * A;
-      m_.selfadjointView<Eigen::Lower>().rankUpdate(scaled_a_.transpose());
+      scaled_a_.resize(m, n);
+      for (int r = 0; r < m; ++r) {
+        scaled_a_.row(r) = std::sqrt(sdiag_[order_[r]]) * sorted_a_.row(r);
+      }
+      int start = 0;
+      for (size_t k = 0; k < group_end_.size(); ++k) {
+        const int rows = group_end_[k] - start, width = group_width_[k];
+        if (rows > 0 && width > 0) {
+          m_.topLeftCorner(width, width)
+              .selfadjointView<Eigen::Lower>()
+              .rankUpdate(scaled_a_.block(start, 0, rows, width).transpose());
+        }
+        start = group_end_[k];
+      }
     }
     for (int j = 0; j < nu; ++j) m_(upper_[j], upper_[j]) += wu_[j];
     for (int j = 0; j < nl; ++j) m_(lower_[j], lower_[j]) += wl_[j];

@@ -81,7 +81,14 @@ class DenseQp {
   // Eliminated-system data and the directions.
   Eigen::VectorXd w1_, w2_, d_, sdiag_, wu_, wl_;
   Eigen::MatrixXd m_;
-  RowMajorMatrix scaled_a_;
+  // The rows of A sorted by the length of their nonzero prefix, in up to
+  // kGroups groups with the widest prefix of each: a receding-horizon
+  // constraint on stage k involves only the first k controls, so a group's
+  // update of A^T S A touches only a leading block.
+  static constexpr int kGroups = 4;
+  std::vector<int> order_;
+  std::vector<int> group_end_, group_width_;
+  RowMajorMatrix sorted_a_, scaled_a_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::VectorXd best_x_, best_s_, best_y1_;
   Eigen::VectorXd dx_, ds_, dt1_, dy1_, dy2_, dtu_, dzu_, dtl_, dzl_;

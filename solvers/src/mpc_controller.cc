@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "riskmpc/core/geometry.h"
 #include "riskmpc/learning/gp_dataset.h"
@@ -13,6 +14,12 @@ namespace {
 // An obstacle that moves farther than this in one step has jumped (a
 // tracking fault or a new object): its learning window starts again.
 constexpr double kObstacleJump = 10.0;  // [m]
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", v);
+  return buf;
+}
 
 bool AllFinite(const Observation& obs) {
   if (!obs.ego.allFinite() || !obs.last_input.allFinite()) return false;
@@ -371,10 +378,34 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   double violation = 0.0;
   for (double ci : c) violation = std::max(violation, ci);
   report->max_violation = evaluated ? violation : summary.max_violation;
-  const bool usable = evaluated &&
-                      summary.termination != SolverTermination::kFailed &&
-                      violation <= options_.accept_violation;
+  bool usable = evaluated &&
+                summary.termination != SolverTermination::kFailed &&
+                violation <= options_.accept_violation;
   report->infeasible = evaluated && violation > options_.accept_violation;
+  if (!usable && evaluated && options_.accept_if_no_worse_than_braking &&
+      summary.termination != SolverTermination::kFailed) {
+    // The fallback's plan in the problem's variables: brake to a stop (no
+    // reversing) with the steering held.
+    Eigen::VectorXd brake = Eigen::VectorXd::Zero(2 * K);
+    double v = obs.ego[kV];
+    const double ts = scenario_.ts, a_max = options_.problem.limits.max_accel;
+    for (int k = 0; k < K; ++k) {
+      brake[2 * k] = std::clamp(-v / ts, -a_max, a_max);
+      v += ts * brake[2 * k];
+    }
+    std::vector<double> cb(problem.NumConstraints());
+    if (problem.Evaluate(brake.data(), r.data(), nullptr, cb.data(), nullptr)) {
+      double braking = 0.0;
+      for (double ci : cb) braking = std::max(braking, ci);
+      if (violation <= braking) {
+        usable = true;
+        report->message += "plan applied: violation " + Num(violation) +
+                           " no worse than braking's " + Num(braking) + "; ";
+      }
+    }
+    // Back to the plan, whose propagation is reported below.
+    problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
+  }
 
   Input u;
   if (usable) {

@@ -54,20 +54,33 @@ INSTANTIATE_TEST_SUITE_P(PaperMethods, PresetSmokeTest,
                            return n;
                          });
 
-TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
-  // The obstacle sits on the ego: no control satisfies the constraint.
+// The obstacle sits on the ego: no control satisfies the constraint.
+Scenario ImpossibleInstance() {
   Scenario s = Load("static_obstacle");
   s.agents[0].start_offset = RandomValue::Fixed(0.0);
   s.agents[0].route.start = Point2(1.75, 1.0);
-  MethodSpec spec;
+  return s;
+}
+
+MpcController::Options VanillaOptions() {
+  MpcController::Options o;
+  o.name = "vanilla-mpc";
+  o.risk = "mean";
+  o.learning = false;
+  return o;
+}
+
+TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
+  const Scenario s = ImpossibleInstance();
+  MpcController::Options o = VanillaOptions();
+  o.accept_if_no_worse_than_braking = false;
+  MpcController controller(o);
   std::string error;
-  ASSERT_TRUE(ParseMethod("vanilla-mpc", &spec, &error)) << error;
-  auto controller = CreateController(spec, &error);
-  ASSERT_TRUE(controller->Reset(s, &error)) << error;
+  ASSERT_TRUE(controller.Reset(s, &error)) << error;
   Simulator sim(s, 0);
   std::vector<Observation> history{sim.Observe()};
   StageReport report;
-  const Input u = controller->Compute(history, &report);
+  const Input u = controller.Compute(history, &report);
   EXPECT_TRUE(report.fallback);
   EXPECT_TRUE(report.infeasible);
   EXPECT_NE(report.message.find("fallback"), std::string::npos)
@@ -75,6 +88,27 @@ TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
   // No plan yet: the fallback brakes, within the limits.
   EXPECT_DOUBLE_EQ(u[kAccel], -3.0);
   EXPECT_TRUE(std::isfinite(u[kSteer]));
+}
+
+// On the same instance braking violates the constraint as much as any plan
+// does (the overlap at the first stage cannot be undone), so by default the
+// solver's plan is applied instead, and the report says why.
+TEST(MpcController, AppliesAPlanNoWorseThanBrakingWhenNoneIsFeasible) {
+  const Scenario s = ImpossibleInstance();
+  MpcController controller(VanillaOptions());
+  std::string error;
+  ASSERT_TRUE(controller.Reset(s, &error)) << error;
+  Simulator sim(s, 0);
+  std::vector<Observation> history{sim.Observe()};
+  StageReport report;
+  const Input u = controller.Compute(history, &report);
+  EXPECT_FALSE(report.fallback) << report.message;
+  EXPECT_TRUE(report.infeasible);
+  EXPECT_GT(report.max_violation, 0.05);
+  EXPECT_NE(report.message.find("no worse than braking"), std::string::npos)
+      << report.message;
+  EXPECT_TRUE(u.allFinite());
+  EXPECT_LE(std::abs(u[kAccel]), 3.0);
 }
 
 TEST(MpcController, BrakesOnANonFiniteObservation) {

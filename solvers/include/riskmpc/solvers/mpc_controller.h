@@ -50,6 +50,12 @@ class MpcController final : public Controller {
     // A plan whose constraint violation is at most this is applied [m^2 of
     // safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m.
     double accept_violation = 0.05;
+    // A plan above accept_violation is still applied when its violation is
+    // no larger than that of braking to a stop (the fallback) on the same
+    // problem. Without this a car stopped where a constraint cannot be met
+    // at the first stages (outside its linearised lane corridor, say)
+    // brakes forever: every plan violates, and braking keeps it there.
+    bool accept_if_no_worse_than_braking = true;
     // After a failed solve the last accepted plan is followed for at most
     // this many stages; then the controller brakes. An old open-loop plan
     // ignores what the obstacle did since.
