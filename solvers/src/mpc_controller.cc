@@ -375,9 +375,17 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   const bool evaluated =
       z.allFinite() &&
       problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
-  double violation = 0.0;
-  for (double ci : c) violation = std::max(violation, ci);
-  report->max_violation = evaluated ? violation : summary.max_violation;
+  // Acceptance looks at the risk constraints only (see accept_violation).
+  const int num_risk = problem.NumRiskConstraints();
+  auto risk_violation = [num_risk](const std::vector<double>& values) {
+    double v = 0.0;
+    for (int i = 0; i < num_risk; ++i) v = std::max(v, values[i]);
+    return v;
+  };
+  double all = 0.0;
+  for (double ci : c) all = std::max(all, ci);
+  report->max_violation = evaluated ? all : summary.max_violation;
+  const double violation = risk_violation(c);
   bool usable = evaluated &&
                 summary.termination != SolverTermination::kFailed &&
                 violation <= options_.accept_violation;
@@ -395,8 +403,7 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     }
     std::vector<double> cb(problem.NumConstraints());
     if (problem.Evaluate(brake.data(), r.data(), nullptr, cb.data(), nullptr)) {
-      double braking = 0.0;
-      for (double ci : cb) braking = std::max(braking, ci);
+      const double braking = risk_violation(cb);
       if (violation <= braking) {
         usable = true;
         report->message += "plan applied: violation " + Num(violation) +

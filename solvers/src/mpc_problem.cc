@@ -126,6 +126,26 @@ Input MpcProblem::FirstInput(const double* z) const {
   return Input(u(0, 0), u(0, 1));
 }
 
+void MpcProblem::ApplyControlsJacobian(const RowMatrix& j_u,
+                                       double* j_z) const {
+  // dU/dz is the identity on the accelerations and, on the steering,
+  // d delta_k / d z_j = 1 while no stage in j..k saturates: the product is a
+  // suffix sum per run of free stages, O(rows K) instead of a dense
+  // O(rows K^2) product (most of an evaluation's linear algebra).
+  const int K = options_.horizon, rows = static_cast<int>(j_u.rows());
+  Eigen::Map<RowMatrix> out(j_z, rows, 2 * K);
+  suffix_.setZero(rows);
+  for (int k = K - 1; k >= 0; --k) {
+    out.col(2 * k) = j_u.col(2 * k);
+    if (controls_jacobian_(2 * k + 1, 2 * k + 1) != 0.0) {
+      suffix_ += j_u.col(2 * k + 1);
+    } else {
+      suffix_.setZero();  // saturated: delta_k does not depend on z
+    }
+    out.col(2 * k + 1) = suffix_;
+  }
+}
+
 bool MpcProblem::Propagate(const double* z, bool with_jacobians) const {
   const int n = NumVariables();
   Eigen::Map<const Eigen::VectorXd> zv(z, n);
@@ -246,13 +266,9 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
     }
   }
 
-  if (residual_jacobian) {
-    Eigen::Map<RowMatrix>(residual_jacobian, NumResiduals(), n) =
-        jr_u * controls_jacobian_;
-  }
+  if (residual_jacobian) ApplyControlsJacobian(jr_u, residual_jacobian);
   if (constraint_jacobian && NumConstraints() > 0) {
-    Eigen::Map<RowMatrix>(constraint_jacobian, NumConstraints(), n) =
-        jc_u * controls_jacobian_;
+    ApplyControlsJacobian(jc_u, constraint_jacobian);
   }
   if (residuals) {
     for (int i = 0; i < NumResiduals(); ++i) {

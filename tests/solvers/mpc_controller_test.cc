@@ -111,6 +111,30 @@ TEST(MpcController, AppliesAPlanNoWorseThanBrakingWhenNoneIsFeasible) {
   EXPECT_LE(std::abs(u[kAccel]), 3.0);
 }
 
+// A car at rest outside its lane corridor (the limits are moved so that the
+// lane centre violates the left one by 0.3 m): no plan meets the lane
+// constraints at the first stages, and braking keeps the violation. The lane
+// does not gate acceptance, so the car drives off instead of braking for
+// good; the metrics still count every step outside the lane.
+TEST(MpcController, DrivesOffWhenOnlyTheLaneCorridorIsViolated) {
+  Scenario s = Load("static_obstacle");
+  s.ego.start[kV] = 0.0;
+  s.road.left_limit = -0.3;
+  s.road.right_limit = -1.0;
+  MpcController controller(VanillaOptions());
+  RunOptions options;
+  options.seed = 0;
+  options.steps = 30;
+  RunMetrics m;
+  std::string error;
+  ASSERT_TRUE(RunClosedLoop(s, &controller, options, &m, &error)) << error;
+  EXPECT_EQ(m.fallback_stages, 0);
+  EXPECT_EQ(m.infeasible_stages, 0);
+  EXPECT_GT(m.progress, 3.0);
+  EXPECT_GT(m.lane_violation_steps, 0);
+  EXPECT_GT(m.max_violation, 0.05);  // the solves did violate the lane
+}
+
 TEST(MpcController, BrakesOnANonFiniteObservation) {
   const Scenario s = Load("static_obstacle");
   MethodSpec spec;

@@ -135,6 +135,58 @@ TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
   }
 }
 
+// Steering that saturates for a few stages and comes back: the Jacobian's
+// chain through the steering increments breaks at every saturated stage.
+TEST(MpcProblem, JacobiansMatchCentralDifferencesWithSaturatedSteering) {
+  std::string error;
+  auto prop = CreatePropagator("ut", PropagatorOptions(), &error);
+  ASSERT_TRUE(prop) << error;
+  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
+  ASSERT_TRUE(risk) << error;
+  auto in = MakeInstance(true, true);
+  in->stage.previous_input = Input(0.0, 1.19);
+  MpcProblem problem(*prop, *risk, Options());
+  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+  const int n = problem.NumVariables(), nr = problem.NumResiduals(),
+            nc = problem.NumConstraints();
+  // Steering 1.21, then 1.22 (saturated) for two stages, then back down and
+  // free, never within h of the limit.
+  const double steer_steps[5] = {0.02, 0.02, 0.02, -0.03, -0.03};
+  Eigen::VectorXd z(n);
+  for (int k = 0; k < n / 2; ++k) {
+    z[2 * k] = 0.2 * std::sin(k);
+    z[2 * k + 1] = k < 5 ? steer_steps[k] : (k % 2 == 0 ? 0.01 : -0.01);
+  }
+  Eigen::MatrixX2d u;
+  problem.Controls(z.data(), &u, nullptr);
+  ASSERT_DOUBLE_EQ(u(1, 1), 1.22);  // the case under test
+  ASSERT_DOUBLE_EQ(u(2, 1), 1.22);
+  ASSERT_LT(u(3, 1), 1.2);
+  RowMatrix jr(nr, n), jc(nc, n);
+  Eigen::VectorXd r(nr), c(nc);
+  ASSERT_TRUE(
+      problem.Evaluate(z.data(), r.data(), jr.data(), c.data(), jc.data()));
+  const double h = 1e-6;
+  for (int j = 0; j < n; ++j) {
+    Eigen::VectorXd zp = z, zm = z, rp(nr), rm(nr), cp(nc), cm(nc);
+    zp[j] += h;
+    zm[j] -= h;
+    ASSERT_TRUE(
+        problem.Evaluate(zp.data(), rp.data(), nullptr, cp.data(), nullptr));
+    ASSERT_TRUE(
+        problem.Evaluate(zm.data(), rm.data(), nullptr, cm.data(), nullptr));
+    const Eigen::VectorXd dr = (rp - rm) / (2 * h), dc = (cp - cm) / (2 * h);
+    for (int i = 0; i < nr; ++i) {
+      EXPECT_NEAR(jr(i, j), dr[i], 1e-5 * (1 + std::abs(dr[i])))
+          << "r" << i << " z" << j;
+    }
+    for (int i = 0; i < nc; ++i) {
+      EXPECT_NEAR(jc(i, j), dc[i], 1e-4 * (1 + std::abs(dc[i])))
+          << "c" << i << " z" << j;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllPropagators, MpcProblemTest,
                          ::testing::Values("ut", "linearization",
                                            "montecarlo"));

@@ -35,7 +35,7 @@ struct StageReport {
   std::string termination;     // solver termination, or "none"
   double max_violation = 0.0;  // of the solved problem's constraints
   bool fallback = false;       // the fallback control was applied
-  bool infeasible = false;     // the solve ended infeasible
+  bool infeasible = false;     // the plan violates its risk constraints
   bool learning = false;       // learned models were used this stage
   std::string message;
   std::vector<EgoState> predicted_ego;  // means, k = 0..K

@@ -47,14 +47,18 @@ class MpcController final : public Controller {
     bool learning = true;  // false: nominal model only (Vanilla-MPC)
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
-    // A plan whose constraint violation is at most this is applied [m^2 of
-    // safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m.
+    // A plan whose risk-constraint violation is at most this is applied
+    // [m^2 of safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m. Lane
+    // corridor violations do not stop a plan (they stay constraints of the
+    // solve, and RunMetrics counts them): braking does not cure them, and a
+    // car stopped outside its corridor would otherwise brake for the rest
+    // of the run, since every plan out of there leaves the corridor further
+    // at first.
     double accept_violation = 0.05;
-    // A plan above accept_violation is still applied when its violation is
-    // no larger than that of braking to a stop (the fallback) on the same
-    // problem. Without this a car stopped where a constraint cannot be met
-    // at the first stages (outside its linearised lane corridor, say)
-    // brakes forever: every plan violates, and braking keeps it there.
+    // A plan above accept_violation is still applied when its risk
+    // violation is no larger than that of braking to a stop (the fallback)
+    // on the same problem: when no plan is safe by the model, braking is not
+    // the safer choice by the same model.
     bool accept_if_no_worse_than_braking = true;
     // After a failed solve the last accepted plan is followed for at most
     // this many stages; then the controller brakes. An old open-loop plan

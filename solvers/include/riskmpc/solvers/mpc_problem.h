@@ -65,6 +65,9 @@ class MpcProblem final : public NlpProblem {
   int NumVariables() const override { return 2 * options_.horizon; }
   int NumResiduals() const override;
   int NumConstraints() const override;
+  // The constraints are the K x obstacles risk constraints (stage-major)
+  // followed, with lane_constraints, by 2K lane-corridor ones.
+  int NumRiskConstraints() const { return options_.horizon * num_obstacles(); }
   void Bounds(double* lower, double* upper) const override;
   bool Evaluate(const double* z, double* residuals, double* residual_jacobian,
                 double* constraints,
@@ -87,6 +90,8 @@ class MpcProblem final : public NlpProblem {
 
  private:
   bool Propagate(const double* z, bool with_jacobians) const;
+  // j_z = j_u dU/dz (row-major, rows x 2K) at the last propagated z.
+  void ApplyControlsJacobian(const RowMatrix& j_u, double* j_z) const;
 
   const Propagator& propagator_;
   const RiskMeasure& risk_;
@@ -97,6 +102,7 @@ class MpcProblem final : public NlpProblem {
   mutable Propagation propagation_;
   mutable Eigen::MatrixX2d controls_;
   mutable Eigen::MatrixXd controls_jacobian_;  // (2K) x (2K)
+  mutable Eigen::VectorXd suffix_;
   mutable Eigen::VectorXd cached_z_;
   mutable bool cached_valid_ = false;
   mutable bool cached_with_jacobians_ = false;
