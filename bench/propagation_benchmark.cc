@@ -427,6 +427,37 @@ std::vector<Row> Rows() {
   return rows;
 }
 
+// Adds the best of five thread CPU times of fn() to *us [microseconds];
+// false as soon as fn fails.
+template <typename Fn>
+bool BestOfFive(const Fn& fn, double* us) {
+  double best = 1e30;
+  for (int rep = 0; rep < 5; ++rep) {
+    const double a = ThreadCpuSeconds();
+    if (!fn()) return false;
+    best = std::min(best, ThreadCpuSeconds() - a);
+  }
+  *us += best * 1e6;
+  return true;
+}
+
+// Runs fn(propagator, &error) once per seed of the row, each with its own
+// propagator (Monte Carlo seeds 1, 2, ...); reports the first failure.
+template <typename Fn>
+bool ForEachSeed(const Row& row, const Fn& fn) {
+  for (int s = 0; s < row.seeds; ++s) {
+    PropagatorOptions opt = row.options;
+    opt.mc_seed = 1 + s;
+    std::string error;
+    auto prop = CreatePropagator(row.name, opt, &error);
+    if (!prop || !fn(*prop, &error)) {
+      std::fprintf(stderr, "%s failed: %s\n", row.label.c_str(), error.c_str());
+      return false;
+    }
+  }
+  return true;
+}
+
 // Errors at k = 10 and k = K of every plugin against the long Monte Carlo,
 // ego and obstacle forecast, with the CPU time of one horizon with
 // sensitivities (one forecast): the tables in docs/propagation.md.
@@ -453,7 +484,6 @@ int AccuracyTable(int reference_particles) {
   PrintReference("obstacle", obs_ref, reference_particles, p2 - p1, false);
   std::printf("\n");
 
-  std::string error;
   std::printf(
       "ego, loss against the ut forecast of the obstacle:\n"
       "| plugin | mean err. k=10 (m) | cov err. k=10 | mean err. k=30 (m) | "
@@ -462,16 +492,11 @@ int AccuracyTable(int reference_particles) {
   for (const Row& row : Rows()) {
     Errors e[kNumReport];
     double us = 0;
-    for (int s = 0; s < row.seeds; ++s) {
-      PropagatorOptions opt = row.options;
-      opt.mc_seed = 1 + s;
-      auto prop = CreatePropagator(row.name, opt, &error);
+    const bool ok = ForEachSeed(row, [&](const Propagator& prop,
+                                         std::string* error) {
       Propagation out;
-      if (!prop ||
-          !prop->Propagate(in.problem, in.controls, false, &out, &error)) {
-        std::fprintf(stderr, "%s failed: %s\n", row.label.c_str(),
-                     error.c_str());
-        return 1;
+      if (!prop.Propagate(in.problem, in.controls, false, &out, error)) {
+        return false;
       }
       for (int r = 0; r < kNumReport; ++r) {
         const StagePrediction& st = out.stages[kReportStages[r]];
@@ -483,15 +508,13 @@ int AccuracyTable(int reference_particles) {
                          ego_ref[r].loss_sd,
                      2);
       }
-      // CPU time with sensitivities, best of a few runs.
-      double best = 1e30;
-      for (int rep = 0; rep < 5; ++rep) {
-        const double a = ThreadCpuSeconds();
-        prop->Propagate(in.problem, in.controls, true, &out, &error);
-        best = std::min(best, ThreadCpuSeconds() - a);
-      }
-      us += best * 1e6;
-    }
+      return BestOfFive(
+          [&] {
+            return prop.Propagate(in.problem, in.controls, true, &out, error);
+          },
+          &us);
+    });
+    if (!ok) return 1;
     const double n = row.seeds;
     const Errors& a = e[0];
     const Errors& b = e[kNumReport - 1];
@@ -508,28 +531,24 @@ int AccuracyTable(int reference_particles) {
   for (const Row& row : Rows()) {
     Errors e[kNumReport];
     double us = 0;
-    for (int s = 0; s < row.seeds; ++s) {
-      PropagatorOptions opt = row.options;
-      opt.mc_seed = 1 + s;
-      auto prop = CreatePropagator(row.name, opt, &error);
-      ObstacleForecast fc;
-      double best = 1e30;
-      for (int rep = 0; rep < 5; ++rep) {
-        const double a = ThreadCpuSeconds();
-        if (!prop || !prop->ForecastObstacle(in.transition, in.xi0, kHorizon,
-                                             &fc, &error)) {
-          std::fprintf(stderr, "%s forecast failed: %s\n", row.label.c_str(),
-                       error.c_str());
-          return 1;
-        }
-        best = std::min(best, ThreadCpuSeconds() - a);
-      }
-      us += best * 1e6;
-      for (int r = 0; r < kNumReport; ++r) {
-        e[r].Add(fc.means[kReportStages[r]], fc.covariances[kReportStages[r]],
-                 obs_ref[r]);
-      }
-    }
+    const bool ok =
+        ForEachSeed(row, [&](const Propagator& prop, std::string* error) {
+          ObstacleForecast fc;
+          if (!BestOfFive(
+                  [&] {
+                    return prop.ForecastObstacle(in.transition, in.xi0,
+                                                 kHorizon, &fc, error);
+                  },
+                  &us)) {
+            return false;
+          }
+          for (int r = 0; r < kNumReport; ++r) {
+            e[r].Add(fc.means[kReportStages[r]],
+                     fc.covariances[kReportStages[r]], obs_ref[r]);
+          }
+          return true;
+        });
+    if (!ok) return 1;
     const double n = row.seeds;
     const Errors& a = e[0];
     const Errors& b = e[kNumReport - 1];

@@ -72,9 +72,7 @@ MpcController::Options VanillaOptions() {
 
 TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
   const Scenario s = ImpossibleInstance();
-  MpcController::Options o = VanillaOptions();
-  o.accept_if_no_worse_than_braking = false;
-  MpcController controller(o);
+  MpcController controller(VanillaOptions());
   std::string error;
   ASSERT_TRUE(controller.Reset(s, &error)) << error;
   Simulator sim(s, 0);
@@ -91,11 +89,14 @@ TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
 }
 
 // On the same instance braking violates the constraint as much as any plan
-// does (the overlap at the first stage cannot be undone), so by default the
-// solver's plan is applied instead, and the report says why.
+// does (the overlap at the first stage cannot be undone), so with
+// accept_if_no_worse_than_braking the solver's plan is applied instead, and
+// the report says why.
 TEST(MpcController, AppliesAPlanNoWorseThanBrakingWhenNoneIsFeasible) {
   const Scenario s = ImpossibleInstance();
-  MpcController controller(VanillaOptions());
+  MpcController::Options o = VanillaOptions();
+  o.accept_if_no_worse_than_braking = true;
+  MpcController controller(o);
   std::string error;
   ASSERT_TRUE(controller.Reset(s, &error)) << error;
   Simulator sim(s, 0);
