@@ -375,21 +375,34 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   const bool evaluated =
       z.allFinite() &&
       problem.Evaluate(z.data(), r.data(), nullptr, c.data(), nullptr);
-  // Acceptance looks at the risk constraints only (see accept_violation).
+  // Acceptance (see accept_violation): the risk constraints against
+  // accept_violation, the lane rows against the lane violation the car
+  // already has now (plus accept_violation).
   const int num_risk = problem.NumRiskConstraints();
   auto risk_violation = [num_risk](const std::vector<double>& values) {
     double v = 0.0;
     for (int i = 0; i < num_risk; ++i) v = std::max(v, values[i]);
     return v;
   };
-  double all = 0.0;
-  for (double ci : c) all = std::max(all, ci);
+  double all = 0.0, lane = 0.0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    all = std::max(all, c[i]);
+    if (static_cast<int>(i) >= num_risk) lane = std::max(lane, c[i]);
+  }
+  double lane_now = 0.0;
+  if (options_.problem.lane_constraints) {
+    const double lat =
+        stage.lane_normals[0].dot(obs.ego.head<2>() - stage.lane_centres[0]);
+    lane_now = std::max({0.0, lat - stage.left_limit, stage.right_limit - lat});
+  }
+  const bool lane_ok = lane <= lane_now + options_.accept_violation;
   report->max_violation = evaluated ? all : summary.max_violation;
   const double violation = risk_violation(c);
   bool usable = evaluated &&
                 summary.termination != SolverTermination::kFailed &&
-                violation <= options_.accept_violation;
-  report->infeasible = evaluated && violation > options_.accept_violation;
+                violation <= options_.accept_violation && lane_ok;
+  report->infeasible =
+      evaluated && (violation > options_.accept_violation || !lane_ok);
   if (!usable && evaluated && options_.accept_if_no_worse_than_braking &&
       summary.termination != SolverTermination::kFailed) {
     // The fallback's plan in the problem's variables: brake to a stop (no
@@ -404,7 +417,7 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     std::vector<double> cb(problem.NumConstraints());
     if (problem.Evaluate(brake.data(), r.data(), nullptr, cb.data(), nullptr)) {
       const double braking = risk_violation(cb);
-      if (violation <= braking) {
+      if (violation <= braking && lane_ok) {
         usable = true;
         report->message += "plan applied: violation " + Num(violation) +
                            " no worse than braking's " + Num(braking) + "; ";

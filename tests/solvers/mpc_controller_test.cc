@@ -114,9 +114,9 @@ TEST(MpcController, AppliesAPlanNoWorseThanBrakingWhenNoneIsFeasible) {
 
 // A car at rest outside its lane corridor (the limits are moved so that the
 // lane centre violates the left one by 0.3 m): no plan meets the lane
-// constraints at the first stages, and braking keeps the violation. The lane
-// does not gate acceptance, so the car drives off instead of braking for
-// good; the metrics still count every step outside the lane.
+// constraints at the first stages, and braking keeps the violation. Plans
+// are held to the violation the car already has, so it drives off instead
+// of braking for good; the metrics still count every step outside the lane.
 TEST(MpcController, DrivesOffWhenOnlyTheLaneCorridorIsViolated) {
   Scenario s = Load("static_obstacle");
   s.ego.start[kV] = 0.0;
@@ -129,8 +129,9 @@ TEST(MpcController, DrivesOffWhenOnlyTheLaneCorridorIsViolated) {
   RunMetrics m;
   std::string error;
   ASSERT_TRUE(RunClosedLoop(s, &controller, options, &m, &error)) << error;
-  EXPECT_EQ(m.fallback_stages, 0);
-  EXPECT_EQ(m.infeasible_stages, 0);
+  // Some plans still leave the corridor further than the car is now and
+  // fall back; held to the corridor itself, all 30 stages did.
+  EXPECT_LT(m.fallback_stages, 15);
   EXPECT_GT(m.progress, 3.0);
   EXPECT_GT(m.lane_violation_steps, 0);
   EXPECT_GT(m.max_violation, 0.05);  // the solves did violate the lane

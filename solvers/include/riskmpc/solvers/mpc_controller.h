@@ -48,12 +48,11 @@ class MpcController final : public Controller {
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
     // A plan whose risk-constraint violation is at most this is applied
-    // [m^2 of safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m. Lane
-    // corridor violations do not stop a plan (they stay constraints of the
-    // solve, and RunMetrics counts them): braking does not cure them, and a
-    // car stopped outside its corridor would otherwise brake for the rest
-    // of the run, since every plan out of there leaves the corridor further
-    // at first.
+    // [m^2 of safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m. Its
+    // lane-corridor violation may exceed the one the car has now by at most
+    // this much [m]: a car already outside its corridor cannot get back
+    // within one stage, and holding its plans to the corridor made a car
+    // stopped there brake for the rest of the run.
     double accept_violation = 0.05;
     // A plan above accept_violation is still applied when its risk
     // violation is no larger than that of braking to a stop (the fallback)
