@@ -14,6 +14,8 @@ namespace {
 // An obstacle that moves farther than this in one step has jumped (a
 // tracking fault or a new object): its learning window starts again.
 constexpr double kObstacleJump = 10.0;  // [m]
+// Below this speed the car counts as at rest for plan acceptance.
+constexpr double kRestSpeed = 0.1;  // [m/s]
 
 std::string Num(double v) {
   char buf[32];
@@ -395,7 +397,11 @@ Input MpcController::Compute(const std::vector<Observation>& history,
         stage.lane_normals[0].dot(obs.ego.head<2>() - stage.lane_centres[0]);
     lane_now = std::max({0.0, lat - stage.left_limit, stage.right_limit - lat});
   }
-  const bool lane_ok = lane <= lane_now + options_.accept_violation;
+  // At rest braking cannot change the lane violation, so the lane is no
+  // reason to keep braking there; a way back into the corridor may have to
+  // leave it further first.
+  const bool at_rest = std::abs(obs.ego[kV]) < kRestSpeed;
+  const bool lane_ok = at_rest || lane <= lane_now + options_.accept_violation;
   report->max_violation = evaluated ? all : summary.max_violation;
   const double violation = risk_violation(c);
   bool usable = evaluated &&

@@ -50,9 +50,10 @@ class MpcController final : public Controller {
     // A plan whose risk-constraint violation is at most this is applied
     // [m^2 of safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m. Its
     // lane-corridor violation may exceed the one the car has now by at most
-    // this much [m]: a car already outside its corridor cannot get back
-    // within one stage, and holding its plans to the corridor made a car
-    // stopped there brake for the rest of the run.
+    // this much [m], and is not checked at rest (below 0.1 m/s): a car
+    // already outside its corridor cannot get back within one stage, may
+    // have to leave it further first, and holding its plans to the corridor
+    // made a car stopped there brake for the rest of the run.
     double accept_violation = 0.05;
     // A plan above accept_violation is still applied when its risk
     // violation is no larger than that of braking to a stop (the fallback)
