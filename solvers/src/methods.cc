@@ -26,9 +26,10 @@ constexpr Preset kPresets[] = {
     {"cvar-mpc", "ut", "cvar_moment", true},
     {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
 };
-// ceres_al, not sqp: in 20-seed runs of the four scenarios the sqp loop (6
-// iterations per stage) was three times faster per step but collided more
-// often (docs/results.md, "Solvers in the loop").
+// ceres_al, not sqp: since the fix of its QP, the sqp loop (6 iterations per
+// stage) has been run on the intersection only, where it is three times
+// faster per step with the same collisions for the risk-aware methods
+// (docs/results.md, "Solvers in the loop").
 constexpr const char* kDefaultSolver = "ceres_al";
 
 // Per-stage iteration budget of the closed loop. An sqp iteration is one

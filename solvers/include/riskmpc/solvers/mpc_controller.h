@@ -58,9 +58,8 @@ class MpcController final : public Controller {
     // A plan above accept_violation is still applied when its risk
     // violation is no larger than that of braking to a stop (the fallback)
     // on the same problem: when no plan is safe by the model, braking is not
-    // the safer choice by the same model. Off by default: on the
-    // intersection (20 seeds) it kept DR-UT-MPC at speed into conflicts that
-    // braking would have eased, and more runs entered the safety radius.
+    // the safer choice by the same model. Off by default: it applies plans
+    // the model predicts to violate the risk constraint (docs/results.md).
     bool accept_if_no_worse_than_braking = false;
     // After a failed solve the last accepted plan is followed for at most
     // this many stages; then the controller brakes. An old open-loop plan
