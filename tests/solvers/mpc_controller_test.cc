@@ -70,15 +70,24 @@ MpcController::Options VanillaOptions() {
   return o;
 }
 
-TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
+// The first control step of a controller with options o on
+// ImpossibleInstance().
+void FirstStepOnTheImpossibleInstance(const MpcController::Options& o,
+                                      StageReport* report, Input* u) {
   const Scenario s = ImpossibleInstance();
-  MpcController controller(VanillaOptions());
+  MpcController controller(o);
   std::string error;
   ASSERT_TRUE(controller.Reset(s, &error)) << error;
   Simulator sim(s, 0);
-  std::vector<Observation> history{sim.Observe()};
+  const std::vector<Observation> history{sim.Observe()};
+  *u = controller.Compute(history, report);
+}
+
+TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
   StageReport report;
-  const Input u = controller.Compute(history, &report);
+  Input u;
+  ASSERT_NO_FATAL_FAILURE(
+      FirstStepOnTheImpossibleInstance(VanillaOptions(), &report, &u));
   EXPECT_TRUE(report.fallback);
   EXPECT_TRUE(report.infeasible);
   EXPECT_NE(report.message.find("fallback"), std::string::npos)
@@ -93,16 +102,11 @@ TEST(MpcController, AppliesAndRecordsTheFallbackOnAnImpossibleInstance) {
 // accept_if_no_worse_than_braking the solver's plan is applied instead, and
 // the report says why.
 TEST(MpcController, AppliesAPlanNoWorseThanBrakingWhenNoneIsFeasible) {
-  const Scenario s = ImpossibleInstance();
   MpcController::Options o = VanillaOptions();
   o.accept_if_no_worse_than_braking = true;
-  MpcController controller(o);
-  std::string error;
-  ASSERT_TRUE(controller.Reset(s, &error)) << error;
-  Simulator sim(s, 0);
-  std::vector<Observation> history{sim.Observe()};
   StageReport report;
-  const Input u = controller.Compute(history, &report);
+  Input u;
+  ASSERT_NO_FATAL_FAILURE(FirstStepOnTheImpossibleInstance(o, &report, &u));
   EXPECT_FALSE(report.fallback) << report.message;
   EXPECT_TRUE(report.infeasible);
   EXPECT_GT(report.max_violation, 0.05);

@@ -92,24 +92,11 @@ MpcProblemOptions Options() {
   return o;
 }
 
-class MpcProblemTest : public ::testing::TestWithParam<std::string> {};
-
-TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
-  std::string error;
-  auto prop = CreatePropagator(GetParam(), PropagatorOptions(), &error);
-  ASSERT_TRUE(prop) << error;
-  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
-  ASSERT_TRUE(risk) << error;
-  auto in = MakeInstance(true, true);
-  MpcProblemOptions o = Options();
-  o.expected_cost = true;
-  MpcProblem problem(*prop, *risk, o);
-  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+// Residual and constraint Jacobians at z against central differences.
+void ExpectJacobiansMatchCentralDifferences(const MpcProblem& problem,
+                                            const Eigen::VectorXd& z) {
   const int n = problem.NumVariables(), nr = problem.NumResiduals(),
             nc = problem.NumConstraints();
-  Eigen::VectorXd z(n);
-  for (int i = 0; i < n; ++i)
-    z[i] = (i % 2 == 0) ? 0.3 * std::sin(i) : 0.02 * std::cos(i);
   RowMatrix jr(nr, n), jc(nc, n);
   Eigen::VectorXd r(nr), c(nc);
   ASSERT_TRUE(
@@ -135,6 +122,26 @@ TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
   }
 }
 
+class MpcProblemTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
+  std::string error;
+  auto prop = CreatePropagator(GetParam(), PropagatorOptions(), &error);
+  ASSERT_TRUE(prop) << error;
+  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
+  ASSERT_TRUE(risk) << error;
+  auto in = MakeInstance(true, true);
+  MpcProblemOptions o = Options();
+  o.expected_cost = true;
+  MpcProblem problem(*prop, *risk, o);
+  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+  const int n = problem.NumVariables();
+  Eigen::VectorXd z(n);
+  for (int i = 0; i < n; ++i)
+    z[i] = (i % 2 == 0) ? 0.3 * std::sin(i) : 0.02 * std::cos(i);
+  ExpectJacobiansMatchCentralDifferences(problem, z);
+}
+
 // Steering that saturates for a few stages and comes back: the Jacobian's
 // chain through the steering increments breaks at every saturated stage.
 TEST(MpcProblem, JacobiansMatchCentralDifferencesWithSaturatedSteering) {
@@ -147,8 +154,7 @@ TEST(MpcProblem, JacobiansMatchCentralDifferencesWithSaturatedSteering) {
   in->stage.previous_input = Input(0.0, 1.19);
   MpcProblem problem(*prop, *risk, Options());
   ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
-  const int n = problem.NumVariables(), nr = problem.NumResiduals(),
-            nc = problem.NumConstraints();
+  const int n = problem.NumVariables();
   // Steering 1.21, then 1.22 (saturated) for two stages, then back down and
   // free, never within h of the limit.
   const double steer_steps[5] = {0.02, 0.02, 0.02, -0.03, -0.03};
@@ -162,29 +168,7 @@ TEST(MpcProblem, JacobiansMatchCentralDifferencesWithSaturatedSteering) {
   ASSERT_DOUBLE_EQ(u(1, 1), 1.22);  // the case under test
   ASSERT_DOUBLE_EQ(u(2, 1), 1.22);
   ASSERT_LT(u(3, 1), 1.2);
-  RowMatrix jr(nr, n), jc(nc, n);
-  Eigen::VectorXd r(nr), c(nc);
-  ASSERT_TRUE(
-      problem.Evaluate(z.data(), r.data(), jr.data(), c.data(), jc.data()));
-  const double h = 1e-6;
-  for (int j = 0; j < n; ++j) {
-    Eigen::VectorXd zp = z, zm = z, rp(nr), rm(nr), cp(nc), cm(nc);
-    zp[j] += h;
-    zm[j] -= h;
-    ASSERT_TRUE(
-        problem.Evaluate(zp.data(), rp.data(), nullptr, cp.data(), nullptr));
-    ASSERT_TRUE(
-        problem.Evaluate(zm.data(), rm.data(), nullptr, cm.data(), nullptr));
-    const Eigen::VectorXd dr = (rp - rm) / (2 * h), dc = (cp - cm) / (2 * h);
-    for (int i = 0; i < nr; ++i) {
-      EXPECT_NEAR(jr(i, j), dr[i], 1e-5 * (1 + std::abs(dr[i])))
-          << "r" << i << " z" << j;
-    }
-    for (int i = 0; i < nc; ++i) {
-      EXPECT_NEAR(jc(i, j), dc[i], 1e-4 * (1 + std::abs(dc[i])))
-          << "c" << i << " z" << j;
-    }
-  }
+  ExpectJacobiansMatchCentralDifferences(problem, z);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllPropagators, MpcProblemTest,
