@@ -10,6 +10,8 @@ option(BUILD_DOCS_EXAMPLES "Build the examples under docs/examples" ON)
 option(RISKMPC_WITH_IPOPT "Build the IPOPT solver plugin" ON)
 option(RISKMPC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RISKMPC_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+option(RISKMPC_NATIVE_ARCH
+       "Compile for the building CPU (-march=native); off for portable binaries" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,6 +34,24 @@ if(RISKMPC_WITH_IPOPT)
 endif()
 
 set(RISKMPC_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+# -march=native lets Eigen use AVX2 and fused multiply-adds: GP prediction and
+# the control step run about twice as fast as with the x86-64 baseline (SSE2).
+# Binaries built this way need a CPU with the same features. AVX-512 is left
+# out: it was no faster here, and GCC 12 warns falsely inside its own AVX-512
+# intrinsics (GCC bug 105593).
+if(RISKMPC_NATIVE_ARCH)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-march=native -mno-avx512f" RISKMPC_HAS_MARCH_NATIVE)
+  if(RISKMPC_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native -mno-avx512f)
+    # The tests copy small fixed-size vectors (Vector2d) into dynamic ones,
+    # and GCC 12 then warns about the AVX branch of Eigen's copy loop that
+    # such sizes never take.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      set(RISKMPC_TEST_EXTRA_WARNING_FLAGS -Wno-array-bounds)
+    endif()
+  endif()
+endif()
 if(RISKMPC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -56,6 +76,12 @@ function(riskmpc_add_module name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(riskmpc_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   target_compile_options(riskmpc_${name} PRIVATE ${RISKMPC_WARNINGS})
+  # Eigen's x86-64 baseline alignment, whatever the instruction set: Ceres from
+  # the distribution is built with it, and objects or heap blocks passed
+  # between code built with different alignments break (mismatched layouts,
+  # mismatched free). Eigen then uses unaligned vector loads, as fast on
+  # current CPUs. Public, so that code using riskmpc's headers agrees.
+  target_compile_definitions(riskmpc_${name} PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
   install(TARGETS riskmpc_${name} EXPORT riskmpcTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
@@ -74,7 +100,8 @@ function(riskmpc_add_test module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
-  target_compile_options(${name} PRIVATE ${RISKMPC_WARNINGS})
+  target_compile_options(${name} PRIVATE ${RISKMPC_WARNINGS}
+                         ${RISKMPC_TEST_EXTRA_WARNING_FLAGS})
   target_compile_definitions(${name} PRIVATE
     RISKMPC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   gtest_discover_tests(${name} PROPERTIES LABELS ${module} DISCOVERY_TIMEOUT 60)

@@ -48,11 +48,27 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     r2 += (points.col(j).head(n).array() - q[j]).square();
   }
   // Eigen's vectorised exp: several times faster than n calls to std::exp,
-  // and the exponentials dominate prediction at small M. Beyond kFarSquared
-  // the kernel is below 1e-260 sf2 and is set to zero: the exact value would
-  // soon be subnormal, and subnormal arithmetic runs about a hundred times
-  // slower (it did, at learned lengthscales far below the data's spread).
-  r2 = (r2 < kFarSquared).select(sf2 * (-0.5 * r2.min(kFarSquared)).exp(), 0.0);
+  // and the exponentials dominate prediction at small M. It runs on blocks of
+  // four, the tail padded, because on a dynamic-size array Eigen computes the
+  // unaligned head and the tail with libm's scalar exp (a fifth of a
+  // prediction at M = 50). Beyond kFarSquared the kernel is below 1e-260 sf2
+  // and is set to zero: the exact value would soon be subnormal, and
+  // subnormal arithmetic runs about a hundred times slower (it did, at
+  // learned lengthscales far below the data's spread).
+  auto kernel = [sf2](const Eigen::Array4d& d2) -> Eigen::Array4d {
+    const Eigen::Array4d e = (-0.5 * d2.min(kFarSquared)).exp();
+    return (d2 < kFarSquared).select(sf2 * e, 0.0);
+  };
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    Eigen::Map<Eigen::Array4d> block(k + i);
+    block = kernel(block);
+  }
+  if (i < n) {
+    Eigen::Array4d tail = Eigen::Array4d::Constant(kFarSquared);
+    tail.head(n - i) = r2.segment(i, n - i);
+    r2.segment(i, n - i) = kernel(tail).head(n - i);
+  }
 }
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.

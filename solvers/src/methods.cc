@@ -51,6 +51,28 @@ bool Known(const std::vector<std::string>& names, const std::string& n) {
   return std::find(names.begin(), names.end(), n) != names.end();
 }
 
+// Splits "solver:N" into the solver and N >= 1 (0 when there is no suffix).
+bool SplitBudget(const std::string text, std::string* solver, int* budget,
+                 std::string* error) {  // text by value: solver may alias it
+  *budget = 0;
+  const size_t colon = text.find(':');
+  *solver = text.substr(0, colon);
+  if (colon == std::string::npos) return true;
+  const std::string n = text.substr(colon + 1);
+  const bool digits = !n.empty() && n.size() <= 6 &&
+                      std::all_of(n.begin(), n.end(),
+                                  [](char c) { return c >= '0' && c <= '9'; });
+  if (digits) *budget = std::stoi(n);
+  if (*budget < 1) {
+    if (error) {
+      *error = "bad iteration budget '" + n + "' in solver '" + text +
+               "'; expected solver:N with N >= 1";
+    }
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::vector<std::string> PresetNames() {
@@ -80,6 +102,9 @@ bool ParseMethod(const std::string& text, MethodSpec* spec,
       spec->propagation = p.propagation;
       spec->risk = p.risk;
       spec->learning = p.learning;
+      if (!SplitBudget(solver, &solver, &spec->max_iterations, error)) {
+        return false;
+      }
       spec->solver = solver;
       if (!Known(NlpSolverNames(), solver)) {
         if (error)
@@ -94,6 +119,10 @@ bool ParseMethod(const std::string& text, MethodSpec* spec,
   std::vector<std::string> parts;
   std::stringstream ss(text);
   for (std::string part; std::getline(ss, part, '/');) parts.push_back(part);
+  int budget = 0;
+  if (parts.size() == 3 && !SplitBudget(parts[2], &parts[2], &budget, error)) {
+    return false;
+  }
   if (parts.size() != 3) {
     if (error) {
       *error = "unknown method '" + text + "'; a method is a preset (" +
@@ -121,6 +150,7 @@ bool ParseMethod(const std::string& text, MethodSpec* spec,
   spec->propagation = parts[0];
   spec->risk = parts[1];
   spec->solver = parts[2];
+  spec->max_iterations = budget;
   spec->learning = true;
   return true;
 }
@@ -133,7 +163,9 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.propagation = spec.propagation;
   o.risk = spec.risk;
   o.solver = spec.solver;
-  o.solver_options.max_iterations = StageIterationBudget(spec.solver);
+  o.solver_options.max_iterations = spec.max_iterations > 0
+                                        ? spec.max_iterations
+                                        : StageIterationBudget(spec.solver);
   o.learning = spec.learning;
   o.risk_options.epsilon = spec.epsilon;
   o.risk_options.theta = spec.theta;

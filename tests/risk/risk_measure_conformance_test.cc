@@ -85,7 +85,14 @@ TEST_P(RiskMeasureConformance, GivesTheSameValueWithOrWithoutGradient) {
   for (const auto& set : SampleSets()) {
     const double with = rho->Evaluate(set.samples, &grad);
     EXPECT_EQ(grad.size(), set.samples.size());
-    EXPECT_DOUBLE_EQ(with, rho->Evaluate(set.samples, nullptr)) << set.label;
+    // Equal up to rounding: the gradient path may evaluate the same formula
+    // in another order (Jets, fused multiply-adds), and the UT's large
+    // weights amplify the last bits.
+    const double without = rho->Evaluate(set.samples, nullptr);
+    EXPECT_NEAR(
+        with, without,
+        1e-13 * (std::abs(with) + 1.0) * (1.0 + WeightScale(set.samples)))
+        << set.label;
   }
 }
 

@@ -177,6 +177,56 @@ TEST(Methods, ParsesPresetsCombinationsAndRejectsUnknownParts) {
   EXPECT_NE(error.find("banana"), std::string::npos);
 }
 
+TEST(Methods, ParsesAnIterationBudgetAfterTheSolver) {
+  MethodSpec spec;
+  std::string error;
+  ASSERT_TRUE(ParseMethod("dr-ut-mpc@sqp:2", &spec, &error)) << error;
+  EXPECT_EQ(spec.solver, "sqp");
+  EXPECT_EQ(spec.max_iterations, 2);
+  ASSERT_TRUE(ParseMethod("ut/cvar_moment/ceres_al:15", &spec, &error))
+      << error;
+  EXPECT_EQ(spec.solver, "ceres_al");
+  EXPECT_EQ(spec.max_iterations, 15);
+  ASSERT_TRUE(ParseMethod("dr-ut-mpc@sqp", &spec, &error)) << error;
+  EXPECT_EQ(spec.max_iterations, 0);
+  for (const char* bad :
+       {"dr-ut-mpc@sqp:", "dr-ut-mpc@sqp:0", "dr-ut-mpc@sqp:-1",
+        "dr-ut-mpc@sqp:2x", "ut/mean/sqp:9999999", "dr-ut-mpc@nosolver:3"}) {
+    EXPECT_FALSE(ParseMethod(bad, &spec, &error)) << bad;
+    EXPECT_FALSE(error.empty()) << bad;
+  }
+}
+
+TEST(Methods, GivesTheControllerTheIterationBudget) {
+  // Over the first 40 steps of the intersection some solves take several SQP
+  // iterations; with a budget of one, none takes more.
+  const Scenario s = Load("intersection_left_turn");
+  std::string error;
+  int most[2];
+  const char* methods[2] = {"dr-ut-mpc@sqp:1", "dr-ut-mpc@sqp:6"};
+  for (int i = 0; i < 2; ++i) {
+    MethodSpec spec;
+    ASSERT_TRUE(ParseMethod(methods[i], &spec, &error)) << error;
+    auto controller = CreateController(spec, &error);
+    ASSERT_NE(controller, nullptr) << error;
+    ASSERT_TRUE(controller->Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    most[i] = 0;
+    for (int step = 0; step < 40; ++step) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      const Input u = controller->Compute(history, &report);
+      ASSERT_TRUE(u.allFinite());
+      most[i] = std::max(most[i], report.iterations);
+      sim.Step(u);
+    }
+  }
+  EXPECT_EQ(most[0], 1);
+  EXPECT_GT(most[1], 1);
+  EXPECT_LE(most[1], 6);
+}
+
 TEST(MpcControllerOptions, RejectsAWindowBelowTwo) {
   MpcController::Options o;
   o.window = 1;

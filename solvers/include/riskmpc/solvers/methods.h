@@ -1,7 +1,9 @@
 // Methods: named presets of the paper ("vanilla-mpc", "mean-mpc",
 // "cvar-mpc", "dr-ut-mpc") and any combination "propagation/risk/solver"
 // (e.g. "montecarlo/cvar_empirical/ceres_al"), turned into closed-loop
-// controllers.
+// controllers. "preset@solver" swaps the solver; a suffix ":N" on the solver
+// sets its iteration budget per control step ("dr-ut-mpc@sqp:2", a
+// real-time iteration of two SQP steps).
 //
 //   riskmpc::MethodSpec spec;
 //   std::string error;
@@ -24,12 +26,16 @@ struct MethodSpec {
   std::string propagation;  // "ut", "linearization", "montecarlo", ...
   std::string risk;         // "mean", "cvar_moment", "dr_cvar_bound", ...
   std::string solver;       // "ceres_penalty", "ceres_al", "ipopt", ...
-  bool learning = true;     // GP models (false: nominal model only)
+  // Solver iterations per control step; 0: the solver's default budget (6
+  // for sqp, NlpSolverOptions::max_iterations of the closed loop otherwise).
+  int max_iterations = 0;
+  bool learning = true;  // GP models (false: nominal model only)
   double epsilon = 0.95;
   double theta = 0.1;
 };
 
-// Accepts a preset name or "propagation/risk/solver"; checks every part
+// Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
+// solver optionally with ":N" (N >= 1 iterations per step); checks every part
 // against its registry. On failure returns false with a message naming the
 // unknown part and listing the known names.
 bool ParseMethod(const std::string& text, MethodSpec* spec, std::string* error);
