@@ -253,6 +253,8 @@ void RegisterAll() {
   for (const std::string& s : NlpSolverNames()) {
     if (s != "ceres_al") steps.push_back("dr-ut-mpc@" + s);
   }
+  // The real-time iteration: two SQP steps per control step.
+  steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
                                  BM_ControlStep, m)

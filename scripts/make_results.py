@@ -2,7 +2,8 @@
 """Writes docs/results.md from ablation JSON files (one per scenario).
 
     /usr/bin/python3 scripts/make_results.py --out docs/results.md \
-        --figures docs/figures results/intersection.json results/static.json ...
+        --figures docs/figures [--notes NOTES.md] [--after_notes SOLVERS.json]... \
+        results/intersection.json results/static.json ...
 
 Each JSON is the output of `build/bench/ablation --format=json`. The tables
 are rendered from the JSON alone; the figures are linked if present (made by
@@ -56,6 +57,8 @@ def main():
     ap.add_argument("--figures", default="")
     ap.add_argument("--command", default="", help="command line to quote")
     ap.add_argument("--notes", default="", help="markdown file appended after the tables")
+    ap.add_argument("--after_notes", action="append", default=[],
+                    help="an ablation JSON rendered after the notes (the solver comparison); repeatable")
     ap.add_argument("json", nargs="+")
     args = ap.parse_args()
     parts = [
@@ -90,6 +93,9 @@ def main():
     if args.notes:
         with open(args.notes) as f:
             parts += ["", f.read()]
+    for path in args.after_notes:
+        with open(path) as f:
+            parts.append(table(json.load(f)))
     with open(args.out, "w") as f:
         f.write("\n".join(parts))
     return 0

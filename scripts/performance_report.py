@@ -120,6 +120,7 @@ def render(raw, args):
     pen = sm("dr-ut-mpc@ceres_penalty")
     al = dr  # the presets solve with ceres_al
     sq = sm("dr-ut-mpc@sqp")
+    rti = sm("dr-ut-mpc@sqp:2")
     s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
     s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
     s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
@@ -148,17 +149,21 @@ def render(raw, args):
         f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
         "(control steps: the median over 150 timed steps of one closed-loop segment, steps 60 to 210 of seed 3,",
         "median over the repetitions; other figures: the mean over a benchmark run's iterations, median over",
-        "repetitions; wall time). The presets solve with `ceres_al` (20 iterations per stage); `@sqp` with 6.",
+        "repetitions; wall time). The presets solve with `ceres_al` (20 iterations per stage); `@sqp` with 6;",
+        "`@sqp:2` is the real-time iteration, 2 SQP iterations per stage.",
         "",
         "## Targets",
         "",
         "| target | measured | verdict |",
         "|---|---|---|",
         f"| DR-UT-MPC control step (window update, obstacle forecast, solve), K = 30, M = 50, `intersection_left_turn`: <= 5 ms | {ms(dr)} | {verdict(dr is not None and dr <= 5000)} |",
+        f"| the same with `@sqp` (6 SQP iterations per stage) | {ms(sq)} | {verdict(sq is not None and sq <= 5000)} |",
+        f"| the same with `@sqp:2` (real-time iteration, 2 SQP iterations per stage) | {ms(rti)} | {verdict(rti is not None and rti <= 5000)} |",
         f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(al)} = {ratio(ip, al)}x | {verdict(ip is not None and al is not None and ip >= 10 * al)} |",
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
         f"| (not a target) `sqp` against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(sq)} = {ratio(ip, sq)}x | - |",
+        f"| (not a target) `sqp:2` against `ipopt` per step | ipopt {ms(ip)} / sqp:2 {ms(rti)} = {ratio(ip, rti)}x | - |",
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",

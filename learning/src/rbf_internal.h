@@ -54,10 +54,15 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
   // prediction at M = 50). Beyond kFarSquared the kernel is below 1e-260 sf2
   // and is set to zero: the exact value would soon be subnormal, and
   // subnormal arithmetic runs about a hundred times slower (it did, at
-  // learned lengthscales far below the data's spread).
+  // learned lengthscales far below the data's spread). Clamping there and
+  // subtracting a hair more than exp(-kFarSquared / 2) zeroes those entries
+  // (the margin covers the last bit in which exp's evaluations may differ)
+  // and moves the others by less than 3e-261 sf2, below the last bit of any
+  // entry that matters. Arithmetic only: a select() here was evaluated one
+  // entry at a time through the stack, a quarter of a control step.
+  static const double exp_far = std::exp(-0.5 * kFarSquared) * (1.0 + 1e-9);
   auto kernel = [sf2](const Eigen::Array4d& d2) -> Eigen::Array4d {
-    const Eigen::Array4d e = (-0.5 * d2.min(kFarSquared)).exp();
-    return (d2 < kFarSquared).select(sf2 * e, 0.0);
+    return sf2 * ((-0.5 * d2.min(kFarSquared)).exp() - exp_far).max(0.0);
   };
   int i = 0;
   for (; i + 4 <= n; i += 4) {

@@ -26,10 +26,10 @@ constexpr Preset kPresets[] = {
     {"cvar-mpc", "ut", "cvar_moment", true},
     {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
 };
-// ceres_al, not sqp: since the fix of its QP, the sqp loop (6 iterations per
-// stage) has been run on the intersection only, where it is three times
-// faster per step with the same collisions for the risk-aware methods
-// (docs/results.md, "Solvers in the loop").
+// ceres_al, not sqp: run on all four scenarios (20 seeds), the sqp loop (6
+// iterations per stage) is two to three times faster per step, but its
+// risk-aware methods collide more often and keep a smaller distance on three
+// of the four (docs/results.md, "Solvers in the loop").
 constexpr const char* kDefaultSolver = "ceres_al";
 
 // Per-stage iteration budget of the closed loop. An sqp iteration is one
