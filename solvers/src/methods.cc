@@ -27,9 +27,9 @@ constexpr Preset kPresets[] = {
     {"dr-ut-mpc", "ut", "dr_cvar_bound", true},
 };
 // ceres_al, not sqp: run on all four scenarios (20 seeds), the sqp loop (6
-// iterations per stage) is two to three times faster per step, but its
-// risk-aware methods collide more often and keep a smaller distance on three
-// of the four (docs/results.md, "Solvers in the loop").
+// iterations per stage) is two to six times faster per step, but its
+// risk-aware methods keep a much smaller distance on all four and collide
+// more often on two or three (docs/results.md, "Solvers in the loop").
 constexpr const char* kDefaultSolver = "ceres_al";
 
 // Per-stage iteration budget of the closed loop. An sqp iteration is one
