@@ -59,7 +59,8 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
   // (the margin covers the last bit in which exp's evaluations may differ)
   // and moves the others by less than 3e-261 sf2, below the last bit of any
   // entry that matters. Arithmetic only: a select() here was evaluated one
-  // entry at a time through the stack, a quarter of a control step.
+  // entry at a time through the stack (a fifth of the kernel's time in a
+  // control step).
   static const double exp_far = std::exp(-0.5 * kFarSquared) * (1.0 + 1e-9);
   auto kernel = [sf2](const Eigen::Array4d& d2) -> Eigen::Array4d {
     return sf2 * ((-0.5 * d2.min(kFarSquared)).exp() - exp_far).max(0.0);
