@@ -342,6 +342,10 @@ bool AblationOptions::IsValid(std::string* error) const {
     return fail("--jobs must be in 1.." + std::to_string(kMaxJobs) + ", got " +
                 std::to_string(jobs));
   }
+  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
+    return fail("--min_lengthscale must be finite and >= 0, got " +
+                std::to_string(min_lengthscale));
+  }
   if (steps != -1 && steps < 1) {
     return fail("--steps must be >= 1 (or -1 for the scenario's), got " +
                 std::to_string(steps));
@@ -355,8 +359,9 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
   std::string* err = error ? error : &local_error;
   AblationOptions o;
   static const std::set<std::string> kValued = {
-      "scenario", "methods", "seeds",  "first_seed",   "jobs",
-      "steps",    "format",  "output", "trajectories", "shard"};
+      "scenario",     "methods", "seeds",          "first_seed",
+      "jobs",         "steps",   "format",         "output",
+      "trajectories", "shard",   "min_lengthscale"};
   static const std::set<std::string> kBoolean = {"list", "help", "no_timing",
                                                  "quiet", "stop_on_collision"};
   bool in_merge = false;
@@ -441,6 +446,17 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (!ParseIntFlag(name, value, &o.jobs, err)) return false;
     } else if (name == "steps") {
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
+    } else if (name == "min_lengthscale") {
+      char* end = nullptr;
+      errno = 0;
+      const double v = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || errno != 0 ||
+          !std::isfinite(v) || v < 0.0) {
+        *err = "--min_lengthscale must be a finite number >= 0, got " +
+               Quoted(value);
+        return false;
+      }
+      o.min_lengthscale = v;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
         o.format = AblationFormat::kMarkdown;
@@ -510,6 +526,8 @@ prints per-method statistics in the style of the paper's Table I.
                              not depend on N
   --steps=N                  closed-loop steps (default: the scenario's)
   --stop_on_collision        end a run at its first collision
+  --min_lengthscale=X        floor on the learned GPs' lengthscales
+                             (standardised units; default 0: none)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -577,10 +595,12 @@ std::string TrajectoryFileName(const std::string& method, uint64_t seed) {
 namespace {
 
 std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
+                                                   double min_lengthscale,
                                                    RunRecord* record,
                                                    std::string* error) {
   MethodSpec spec;
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
+  spec.min_lengthscale = min_lengthscale;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -600,7 +620,8 @@ RunRecord RunOneJobOrThrow(const Scenario& scenario, const AblationJob& job,
   std::unique_ptr<Controller> controller =
       settings.controller_factory
           ? settings.controller_factory(job, &record, &error)
-          : CreateMethodController(job, &record, &error);
+          : CreateMethodController(job, settings.min_lengthscale, &record,
+                                   &error);
   if (!controller) {
     record.error = error.empty() ? "no controller created" : error;
     return record;
@@ -767,6 +788,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["seeds"] = report.seeds;
   j["steps"] = report.steps;
   j["stop_on_collision"] = report.stop_on_collision;
+  j["min_lengthscale"] = report.min_lengthscale;
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -818,7 +840,9 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   os << " (" << report.seeds.size() << " per method), " << report.steps
      << " steps"
      << (report.stop_on_collision ? ", runs end at a collision" : "")
-     << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
+     << (report.min_lengthscale > 0.0 ? ", GP lengthscales >= " : "");
+  if (report.min_lengthscale > 0.0) os << report.min_lengthscale;
+  os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
 
@@ -948,6 +972,7 @@ Json ConfigJson(const AblationReport& report) {
   c["seeds"] = report.seeds;
   c["steps"] = report.steps;
   c["stop_on_collision"] = report.stop_on_collision;
+  c["min_lengthscale"] = report.min_lengthscale;
   return c;
 }
 
@@ -1020,6 +1045,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         }
         merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
+        merged.min_lengthscale = c.value("min_lengthscale", 0.0);
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1188,6 +1214,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   for (int s = 0; s < o.seeds; ++s) report.seeds.push_back(o.first_seed + s);
   report.steps = o.steps > 0 ? o.steps : scenario->steps;
   report.stop_on_collision = o.stop_on_collision;
+  report.min_lengthscale = o.min_lengthscale;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1195,6 +1222,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   RunSettings settings;
   settings.steps = report.steps;
   settings.stop_on_collision = o.stop_on_collision;
+  settings.min_lengthscale = o.min_lengthscale;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

@@ -42,6 +42,9 @@ struct AblationOptions {
   int jobs = 1;             // worker threads, >= 1
   int steps = -1;           // closed-loop steps; -1: the scenario's
   bool stop_on_collision = false;  // end a run at its first collision
+  // Floor on the lengthscales the learned GPs (ego residual and obstacles)
+  // may choose, in standardised input units; 0: none (the presets).
+  double min_lengthscale = 0.0;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -107,7 +110,8 @@ using JobControllerFactory = std::function<std::unique_ptr<Controller>(
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
-  std::string trajectories;  // directory, or empty
+  double min_lengthscale = 0.0;  // AblationOptions::min_lengthscale
+  std::string trajectories;      // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -174,6 +178,7 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
+  double min_lengthscale = 0.0;  // of the learned GPs; 0: none
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

@@ -167,6 +167,8 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
   o.learning = spec.learning;
+  o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
+  o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.risk_options.epsilon = spec.epsilon;
   o.risk_options.theta = spec.theta;
   if (!o.IsValid(error)) return nullptr;

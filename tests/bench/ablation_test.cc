@@ -110,6 +110,7 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_FALSE(o.sharded());
   EXPECT_FALSE(o.merging());
   EXPECT_TRUE(o.timing);
+  EXPECT_EQ(o.min_lengthscale, 0.0);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -119,7 +120,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
       {"--scenario=highway_cut_in", "--methods=a, b/c/d ,e", "--seeds", "7",
        "--first_seed=100", "--jobs=3", "--steps=50", "--format=csv",
        "--output=x.csv", "--trajectories", "dir", "--shard=1/4", "--no_timing",
-       "--stop_on_collision", "--quiet"},
+       "--stop_on_collision", "--quiet", "--min_lengthscale", "0.5"},
       &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -136,6 +137,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_FALSE(o.timing);
   EXPECT_TRUE(o.stop_on_collision);
   EXPECT_TRUE(o.quiet);
+  EXPECT_EQ(o.min_lengthscale, 0.5);
 }
 
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
@@ -165,6 +167,11 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
       {{"--shard=a/b"}, "--shard"},
       {{"--shard=0/0"}, "--shard"},
       {{"--format=xml"}, "--format"},
+      {{"--min_lengthscale=-1"}, "--min_lengthscale"},
+      {{"--min_lengthscale=abc"}, "--min_lengthscale"},
+      {{"--min_lengthscale=nan"}, "--min_lengthscale"},
+      {{"--min_lengthscale=1e999"}, "--min_lengthscale"},
+      {{"--min_lengthscale="}, "--min_lengthscale"},
       {{"--methods=a,,b"}, "--methods"},
       {{"--methods=a,a"}, "--methods"},
       {{"--frobnicate=1"}, "--frobnicate"},
@@ -591,6 +598,28 @@ TEST(AblationMain, RunsTheScenarioLengthWhenStepsIsNotGiven) {
   const nlohmann::json& run = j["results"][0]["runs_detail"][0];
   // A run stops early only when stop_on_collision is set.
   EXPECT_EQ(run["steps"], scenario->steps);
+}
+
+TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
+  // Ten learned stages after the window fills (M = 50): a floor far above
+  // the lengthscales the fit chooses changes the models, and so the run.
+  const std::vector<std::string> args = {"--methods=dr-ut-mpc",
+                                         "--seeds=1",
+                                         "--steps=60",
+                                         "--format=json",
+                                         "--quiet",
+                                         "--no_timing",
+                                         "--scenario=static_obstacle"};
+  const Result plain = RunMain(args);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const Result floored = RunMain(With(args, {"--min_lengthscale=5"}));
+  ASSERT_EQ(floored.code, 0) << floored.err;
+  const nlohmann::json a = nlohmann::json::parse(plain.out);
+  const nlohmann::json b = nlohmann::json::parse(floored.out);
+  EXPECT_EQ(a["min_lengthscale"], 0.0);
+  EXPECT_EQ(b["min_lengthscale"], 5.0);
+  EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
+            b["results"][0]["runs_detail"][0]["total_cost"]);
 }
 
 TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {

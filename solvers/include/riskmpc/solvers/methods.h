@@ -32,6 +32,9 @@ struct MethodSpec {
   bool learning = true;  // GP models (false: nominal model only)
   double epsilon = 0.95;
   double theta = 0.1;
+  // Floor on the lengthscales of the learned GPs (ego residual and
+  // obstacles), in standardised input units; 0: none (the paper's fit).
+  double min_lengthscale = 0.0;
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
