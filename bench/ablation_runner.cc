@@ -447,13 +447,12 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
     } else if (name == "steps") {
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
     } else if (name == "min_lengthscale") {
+      // The range is checked by IsValid, as for the integer flags.
       char* end = nullptr;
       errno = 0;
       const double v = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || errno != 0 ||
-          !std::isfinite(v) || v < 0.0) {
-        *err = "--min_lengthscale must be a finite number >= 0, got " +
-               Quoted(value);
+      if (value.empty() || end != value.c_str() + value.size() || errno != 0) {
+        *err = "--min_lengthscale must be a number, got " + Quoted(value);
         return false;
       }
       o.min_lengthscale = v;
@@ -839,9 +838,10 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   }
   os << " (" << report.seeds.size() << " per method), " << report.steps
      << " steps"
-     << (report.stop_on_collision ? ", runs end at a collision" : "")
-     << (report.min_lengthscale > 0.0 ? ", GP lengthscales >= " : "");
-  if (report.min_lengthscale > 0.0) os << report.min_lengthscale;
+     << (report.stop_on_collision ? ", runs end at a collision" : "");
+  if (report.min_lengthscale > 0.0) {
+    os << ", GP lengthscales >= " << report.min_lengthscale;
+  }
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";

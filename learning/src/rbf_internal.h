@@ -66,10 +66,7 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     return sf2 * ((-0.5 * d2.min(kFarSquared)).exp() - exp_far).max(0.0);
   };
   int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    Eigen::Map<Eigen::Array4d> block(k + i);
-    block = kernel(block);
-  }
+  for (; i + 4 <= n; i += 4) r2.segment<4>(i) = kernel(r2.segment<4>(i));
   if (i < n) {
     Eigen::Array4d tail = Eigen::Array4d::Constant(kFarSquared);
     tail.head(n - i) = r2.segment(i, n - i);

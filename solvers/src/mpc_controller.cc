@@ -386,10 +386,10 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     for (int i = 0; i < num_risk; ++i) v = std::max(v, values[i]);
     return v;
   };
-  double all = 0.0, lane = 0.0;
-  for (size_t i = 0; i < c.size(); ++i) {
-    all = std::max(all, c[i]);
-    if (static_cast<int>(i) >= num_risk) lane = std::max(lane, c[i]);
+  const double violation = risk_violation(c);
+  double lane = 0.0;
+  for (int i = num_risk; i < static_cast<int>(c.size()); ++i) {
+    lane = std::max(lane, c[i]);
   }
   double lane_now = 0.0;
   if (options_.problem.lane_constraints) {
@@ -402,8 +402,8 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   // leave it further first.
   const bool at_rest = std::abs(obs.ego[kV]) < kRestSpeed;
   const bool lane_ok = at_rest || lane <= lane_now + options_.accept_violation;
-  report->max_violation = evaluated ? all : summary.max_violation;
-  const double violation = risk_violation(c);
+  report->max_violation =
+      evaluated ? std::max(violation, lane) : summary.max_violation;
   bool usable = evaluated &&
                 summary.termination != SolverTermination::kFailed &&
                 violation <= options_.accept_violation && lane_ok;
