@@ -11,39 +11,62 @@ namespace riskmpc {
 namespace internal {
 namespace {
 
+// The penalized residuals as a function of the free variables y = z(free);
+// the held ones keep their values in `full`. Held bounds are not a Ceres
+// manifold: Ceres multiplies every Jacobian by a manifold's dense n x n_free
+// plus-Jacobian in its naive small-matrix product (O(R n^2)), which was 28 %
+// of a K = 60 solve; selecting the columns here is O(R n).
 class PenalizedCostFunction final : public ceres::CostFunction {
  public:
   PenalizedCostFunction(NlpEvaluator* evaluator, double rho,
-                        const Eigen::VectorXd& shift)
-      : evaluator_(evaluator), sqrt_rho_(std::sqrt(rho)), shift_(shift) {
+                        const Eigen::VectorXd& shift,
+                        const std::vector<int>& free, Eigen::VectorXd* full)
+      : evaluator_(evaluator),
+        sqrt_rho_(std::sqrt(rho)),
+        shift_(shift),
+        free_(free),
+        all_free_(static_cast<int>(free.size()) == evaluator->num_variables()),
+        full_(full) {
     set_num_residuals(evaluator->num_residuals() +
                       evaluator->num_constraints());
-    mutable_parameter_block_sizes()->push_back(evaluator->num_variables());
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(free.size()));
   }
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-    const NlpEvaluator::Point* p =
-        evaluator_->Evaluate(parameters[0], want_jacobian);
+    const int nf = static_cast<int>(free_.size());
+    const double* z = parameters[0];
+    if (!all_free_) {
+      for (int j = 0; j < nf; ++j) (*full_)[free_[j]] = parameters[0][j];
+      z = full_->data();
+    }
+    const NlpEvaluator::Point* p = evaluator_->Evaluate(z, want_jacobian);
     if (p == nullptr) return false;  // Ceres then shrinks the trust region.
-    const int n = evaluator_->num_variables();
     const int nr = evaluator_->num_residuals();
     const int nc = evaluator_->num_constraints();
     Eigen::Map<Eigen::VectorXd>(residuals, nr) = p->residuals;
     Eigen::Map<RowMajorMatrix> jacobian(want_jacobian ? jacobians[0] : nullptr,
                                         want_jacobian ? nr + nc : 0,
-                                        want_jacobian ? n : 0);
-    if (want_jacobian) jacobian.topRows(nr) = p->residual_jacobian;
+                                        want_jacobian ? nf : 0);
+    if (want_jacobian) {
+      if (all_free_) {
+        jacobian.topRows(nr) = p->residual_jacobian;
+      } else {
+        jacobian.topRows(nr) = p->residual_jacobian(Eigen::all, free_);
+      }
+    }
     for (int i = 0; i < nc; ++i) {
       const double s = p->constraints[i] + shift_[i];
       // The max(0, .) kink: an inactive constraint contributes nothing.
       residuals[nr + i] = s > 0.0 ? sqrt_rho_ * s : 0.0;
       if (want_jacobian) {
-        if (s > 0.0) {
+        if (s <= 0.0) {
+          jacobian.row(nr + i).setZero();
+        } else if (all_free_) {
           jacobian.row(nr + i) = sqrt_rho_ * p->constraint_jacobian.row(i);
         } else {
-          jacobian.row(nr + i).setZero();
+          jacobian.row(nr + i) = sqrt_rho_ * p->constraint_jacobian(i, free_);
         }
       }
     }
@@ -54,6 +77,9 @@ class PenalizedCostFunction final : public ceres::CostFunction {
   NlpEvaluator* evaluator_;
   double sqrt_rho_;
   const Eigen::VectorXd& shift_;
+  const std::vector<int>& free_;
+  const bool all_free_;
+  Eigen::VectorXd* full_;
 };
 
 // Relative inward gradient above which a held bound is released.
@@ -80,13 +106,13 @@ class ActiveSetCallback final : public ceres::IterationCallback {
  public:
   static constexpr int kCrawlSteps = 3;
 
-  ActiveSetCallback(const double* z, const Eigen::VectorXd& lower,
-                    const Eigen::VectorXd& upper, const std::vector<int>& fixed)
-      : z_(z), lower_(lower), upper_(upper) {
+  // y: the free variables (Ceres' parameter block, updated every
+  // iteration), with their bounds.
+  ActiveSetCallback(const double* y, const Eigen::VectorXd& lower,
+                    const Eigen::VectorXd& upper)
+      : y_(y), lower_(lower), upper_(upper) {
     const int n = lower.size();
     at_bound_.resize(n);
-    fixed_.assign(n, false);
-    for (int i : fixed) fixed_[i] = true;
     for (int i = 0; i < n; ++i) at_bound_[i] = AtBound(i);
   }
 
@@ -97,7 +123,7 @@ class ActiveSetCallback final : public ceres::IterationCallback {
     }
     bool free_on_bound = false;
     for (int i = 0; i < static_cast<int>(at_bound_.size()); ++i) {
-      if (fixed_[i] || !AtBound(i)) continue;
+      if (!AtBound(i)) continue;
       if (!at_bound_[i]) {
         stopped_ = true;
         return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
@@ -116,12 +142,11 @@ class ActiveSetCallback final : public ceres::IterationCallback {
   bool stopped() const { return stopped_; }
 
  private:
-  bool AtBound(int i) const { return z_[i] <= lower_[i] || z_[i] >= upper_[i]; }
-  const double* z_;
+  bool AtBound(int i) const { return y_[i] <= lower_[i] || y_[i] >= upper_[i]; }
+  const double* y_;
   const Eigen::VectorXd& lower_;
   const Eigen::VectorXd& upper_;
   std::vector<bool> at_bound_;
-  std::vector<bool> fixed_;
   int crawl_ = 0;
   bool stopped_ = false;
 };
@@ -178,7 +203,11 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   const Eigen::VectorXd& lower = evaluator->lower();
   const Eigen::VectorXd& upper = evaluator->upper();
   WallTimer timer;
-  PenalizedCostFunction cost(evaluator, rho, shift);
+  // Free variables of the current pass, their values and bounds, and the
+  // full point with the held variables at their values.
+  std::vector<int> free;
+  Eigen::VectorXd y, y_lower, y_upper;
+  Eigen::VectorXd full = Eigen::Map<const Eigen::VectorXd>(z, n);
 
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
@@ -233,31 +262,40 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
       return result;
     }
 
+    free.clear();
+    for (int i = 0, a = 0; i < n; ++i) {
+      if (a < static_cast<int>(active.size()) && active[a] == i) {
+        ++a;
+      } else {
+        free.push_back(i);
+      }
+    }
+    const int nf = static_cast<int>(free.size());
+    full = Eigen::Map<const Eigen::VectorXd>(z, n);
+    y = full(free);
+    y_lower = lower(free);
+    y_upper = upper(free);
+    PenalizedCostFunction cost(evaluator, rho, shift, free, &full);
     ceres::Problem::Options problem_options;
     problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
-    problem.AddResidualBlock(&cost, nullptr, z);
-    std::unique_ptr<ceres::SubsetManifold> manifold;
-    if (!active.empty()) {
-      manifold = std::make_unique<ceres::SubsetManifold>(n, active);
-      problem.SetManifold(z, manifold.get());
-    }
-    for (int i = 0; i < n; ++i) {
-      if (std::isfinite(lower[i])) {
-        problem.SetParameterLowerBound(z, i, lower[i]);
+    problem.AddResidualBlock(&cost, nullptr, y.data());
+    for (int j = 0; j < nf; ++j) {
+      if (std::isfinite(y_lower[j])) {
+        problem.SetParameterLowerBound(y.data(), j, y_lower[j]);
       }
-      if (std::isfinite(upper[i])) {
-        problem.SetParameterUpperBound(z, i, upper[i]);
+      if (std::isfinite(y_upper[j])) {
+        problem.SetParameterUpperBound(y.data(), j, y_upper[j]);
       }
     }
-    ActiveSetCallback callback(z, lower, upper, active);
+    ActiveSetCallback callback(y.data(), y_lower, y_upper);
     solver_options.callbacks = {&callback};
     solver_options.max_num_iterations = iterations_left;
     solver_options.max_solver_time_in_seconds = time_left;
 
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
+    for (int j = 0; j < nf; ++j) z[free[j]] = y[j];
     // Ceres lists iteration 0 (the starting point) too.
     result.iterations +=
         summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
