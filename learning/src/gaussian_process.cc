@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "rbf_internal.h"
@@ -643,45 +644,112 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
     }
     return true;
   }
-  Matrix z = X.transpose();
-  for (int j = 0; j < d; ++j) {
-    z.row(j) = ((z.row(j).array() - x_mean_(j)) / x_scale_(j)).matrix();
-  }
-  // Chunks of kChunk inputs: blocked triangular solves, with buffers small
-  // enough to stay in cache.
-  constexpr int kChunk = 32;
-  Matrix ks(n, kChunk), q(d, kChunk), m;
+  // Chunks of kLanes inputs, one input per vector lane (four packets of
+  // four): the kernel rows, the mean and the forward substitution
+  // L v = k* then run on four packets at once, each row of L a scalar
+  // broadcast. Eigen's blocked triangular solve with 13 right-hand sides
+  // packed its operands and ran at a third of this speed.
+  using internal::Double4;
+  constexpr int kLanes = 16, kPackets = kLanes / 4;
+  internal::Scratch scratch(kLanes * (n + d) + n, 1);
+  double* kr = scratch.vec(0);         // n x kLanes: k*, then v
+  double* qz = kr + kLanes * n;        // d x kLanes: scaled inputs
+  double* inv_diag = qz + kLanes * d;  // 1 / L_ii
+  auto load = [](const double* p) {
+    Double4 v;
+    std::memcpy(&v, p, sizeof(v));
+    return v;
+  };
+  auto store = [](double* p, const Double4& v) {
+    std::memcpy(p, &v, sizeof(v));
+  };
   for (const Block& block : blocks_) {
     const double sf2 = block.hyper.signal_variance;
     const int num_out = static_cast<int>(block.outputs.size());
-    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
-    for (int start = 0; start < b; start += kChunk) {
-      const int len = std::min(kChunk, b - start);
-      q.leftCols(len) =
-          block.inv_lengthscales.asDiagonal() * z.middleCols(start, len);
-      for (int c = 0; c < len; ++c) {
-        internal::RbfVector(q.col(c).data(), block.points, n, sf2,
-                            ks.col(c).data());
+    const double* factor = block.factor.data();
+    const Eigen::Index ld = block.factor.rows();
+    const double* points = block.points.data();
+    const Eigen::Index pld = block.points.rows();
+    for (int i = 0; i < n; ++i) inv_diag[i] = 1.0 / factor[i * ld + i];
+    for (int start = 0; start < b; start += kLanes) {
+      const int len = std::min(kLanes, b - start);
+      // Unused lanes repeat the first input: finite, and discarded.
+      for (int j = 0; j < d; ++j) {
+        const double scale = block.inv_lengthscales(j) / x_scale_(j);
+        for (int c = 0; c < kLanes; ++c) {
+          qz[j * kLanes + c] =
+              (X(start + (c < len ? c : 0), j) - x_mean_(j)) * scale;
+        }
       }
-      auto kc = ks.leftCols(len);
+      for (int i = 0; i < n; ++i) {
+        double* row = kr + i * kLanes;
+        Double4 r2[kPackets] = {};
+        for (int j = 0; j < d; ++j) {
+          const double pij = points[j * pld + i];
+          for (int p = 0; p < kPackets; ++p) {
+            const Double4 diff = load(qz + j * kLanes + 4 * p) - pij;
+            r2[p] += diff * diff;
+          }
+        }
+        for (int p = 0; p < kPackets; ++p) {
+          r2[p] *= -0.5;
+          internal::ExpKernelRange(r2[p]);
+          store(row + 4 * p, sf2 * r2[p]);
+        }
+      }
       if (mean) {
-        m.noalias() = kc.transpose() * block.alpha.topRows(n);
         for (int a = 0; a < num_out; ++a) {
           const int o = block.outputs[a];
-          mean->col(o).segment(start, len) =
-              (m.col(a).array() * y_scale_(o) + y_mean_(o)).matrix();
+          const double* alpha = block.alpha.col(a).data();
+          Double4 acc[kPackets] = {};
+          for (int i = 0; i < n; ++i) {
+            for (int p = 0; p < kPackets; ++p) {
+              acc[p] += alpha[i] * load(kr + i * kLanes + 4 * p);
+            }
+          }
+          for (int c = 0; c < len; ++c) {
+            (*mean)(start + c, o) =
+                y_mean_(o) + y_scale_(o) * acc[c / 4][c % 4];
+          }
         }
       }
-      if (variance) {
-        l.solveInPlace(kc);
-        Vector var = (sf2 - kc.colwise().squaredNorm().array()).max(0.0);
-        if (options_.variance == GpVariance::kWithNoise) {
-          var.array() += block.hyper.noise_variance;
+      if (!variance) continue;
+      // v_i = (k_i - sum_{j<i} L_ij v_j) / L_ii, with two partial sums per
+      // packet (eight independent chains keep both FMA units busy).
+      Double4 ss[kPackets] = {};
+      for (int i = 0; i < n; ++i) {
+        Double4 even[kPackets], odd[kPackets] = {};
+        for (int p = 0; p < kPackets; ++p)
+          even[p] = load(kr + i * kLanes + 4 * p);
+        int j = 0;
+        for (; j + 1 < i; j += 2) {
+          const double l0 = factor[j * ld + i], l1 = factor[(j + 1) * ld + i];
+          for (int p = 0; p < kPackets; ++p) {
+            even[p] -= l0 * load(kr + j * kLanes + 4 * p);
+            odd[p] -= l1 * load(kr + (j + 1) * kLanes + 4 * p);
+          }
         }
+        if (j < i) {
+          const double l0 = factor[j * ld + i];
+          for (int p = 0; p < kPackets; ++p) {
+            even[p] -= l0 * load(kr + j * kLanes + 4 * p);
+          }
+        }
+        for (int p = 0; p < kPackets; ++p) {
+          const Double4 v = (even[p] + odd[p]) * inv_diag[i];
+          store(kr + i * kLanes + 4 * p, v);
+          ss[p] += v * v;
+        }
+      }
+      const double noise = options_.variance == GpVariance::kWithNoise
+                               ? block.hyper.noise_variance
+                               : 0.0;
+      for (int c = 0; c < len; ++c) {
+        // max(0, .): round-off at the data.
+        const double var = std::max(sf2 - ss[c / 4][c % 4], 0.0) + noise;
         for (int a = 0; a < num_out; ++a) {
           const int o = block.outputs[a];
-          variance->col(o).segment(start, len) =
-              var * (y_scale_(o) * y_scale_(o));
+          (*variance)(start + c, o) = var * (y_scale_(o) * y_scale_(o));
         }
       }
     }

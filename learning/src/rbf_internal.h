@@ -4,7 +4,9 @@
 #define RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -36,41 +38,109 @@ class Scratch {
 // Squared scaled distance beyond which the RBF kernel counts as zero.
 constexpr double kFarSquared = 1200.0;
 
+// Four doubles in the vector registers (one AVX register, two SSE2 ones).
+typedef double Double4 __attribute__((vector_size(32)));
+typedef std::uint64_t Bits4 __attribute__((vector_size(32)));
+
+// v_a <- exp(v_a), a = 0..3, for v_a in [-kFarSquared / 2, 0] within 2 ulp of
+// the exact value, and exactly 0 below that range (the kernel's far cutoff:
+// there the kernel is below 3e-261 sf2, and the exact value would soon be
+// subnormal, whose arithmetic runs about a hundred times slower). Why not
+// Eigen's exp: it serves the whole double range (a rational approximation with
+// a division, a general ldexp) and took about 1.6 times as long; in this range
+// 2^n is a normal number built from its exponent bits.
+//
+// Method: n = round(x / ln 2), r = x - n ln 2 in two parts (Cody and Waite:
+// n ln2_hi is exact for |n| < 2^11), e^r by its Taylor polynomial of degree
+// 13 (truncation below 5e-18 for |r| <= ln2 / 2), times 2^n. By reference,
+// not by value: a vector argument's ABI differs with and without AVX.
+inline void ExpKernelRange(Double4& v) {
+  Double4 x = v;
+  constexpr double kLog2e = 1.4426950408889634;
+  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kLowest = -0.5 * kFarSquared;
+  const Bits4 keep = (Bits4)(x >= kLowest);  // all ones where x is in range
+  x = x >= kLowest ? x : kLowest;
+  // kd holds n in its low mantissa bits: adding 1.5 * 2^52 rounds to an
+  // integer.
+  const Double4 kd = x * kLog2e + kShift;
+  const Double4 n = kd - kShift;
+  Double4 r = x - n * kLn2Hi;
+  r = r - n * kLn2Lo;
+  // 1/k! for k = 13 down to 2.
+  constexpr double c[] = {
+      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
+      1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
+      1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5};
+  Double4 p = r * c[0] + c[1];
+  for (int k = 2; k < 12; ++k) p = p * r + c[k];
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  // 2^n from the exponent field: the low 12 bits of kd's mantissa are those
+  // of n, and n + 1023 is in [157, 1023].
+  const Bits4 scale =
+      ((Bits4)kd << 52) + (Bits4{} + (std::uint64_t{1023} << 52));
+  v = (Double4)((Bits4)(p * (Double4)scale) & keep);
+}
+
+// The same on four doubles in memory.
+inline void ExpKernelRange(double* v) {
+  Double4 x;
+  std::memcpy(&x, v, sizeof(x));
+  ExpKernelRange(x);
+  std::memcpy(v, &x, sizeof(x));
+}
+
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. One column per input
-// dimension, so every loop runs down contiguous memory and vectorises.
+// dimension, so every loop runs down contiguous memory in blocks of four;
+// the last n % 4 points take one padded block. Explicit blocks, not Eigen
+// expressions: on a dynamic-size map Eigen computes an unaligned head and
+// the tail one entry at a time in every pass. With both changes the kernel
+// at n = 50, d = 6 takes 108 ns instead of 174 (same-run microbenchmark).
 inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
                       double* k) {
   const int d = static_cast<int>(points.cols());
-  Eigen::Map<Eigen::ArrayXd> r2(k, n);
-  r2 = (points.col(0).head(n).array() - q[0]).square();
-  for (int j = 1; j < d; ++j) {
-    r2 += (points.col(j).head(n).array() - q[j]).square();
+  const double* p = points.data();
+  const Eigen::Index ld = points.rows();
+  const int blocked = n & ~3;
+  for (int j = 0; j < d; ++j) {
+    const Double4 qj = Double4{} + q[j];
+    const double* pj = p + j * ld;
+    for (int i = 0; i < blocked; i += 4) {
+      Double4 v, r2;
+      std::memcpy(&v, pj + i, sizeof(v));
+      v -= qj;
+      if (j == 0) {
+        r2 = v * v;
+      } else {
+        std::memcpy(&r2, k + i, sizeof(r2));
+        r2 += v * v;
+      }
+      std::memcpy(k + i, &r2, sizeof(r2));
+    }
   }
-  // Eigen's vectorised exp: several times faster than n calls to std::exp,
-  // and the exponentials dominate prediction at small M. It runs on blocks of
-  // four, the tail padded, because on a dynamic-size array Eigen computes the
-  // unaligned head and the tail with libm's scalar exp (a fifth of a
-  // prediction at M = 50). Beyond kFarSquared the kernel is below 1e-260 sf2
-  // and is set to zero: the exact value would soon be subnormal, and
-  // subnormal arithmetic runs about a hundred times slower (it did, at
-  // learned lengthscales far below the data's spread). Clamping there and
-  // subtracting a hair more than exp(-kFarSquared / 2) zeroes those entries
-  // (the margin covers the last bit in which exp's evaluations may differ)
-  // and moves the others by less than 3e-261 sf2, below the last bit of any
-  // entry that matters. Arithmetic only: a select() here was evaluated one
-  // entry at a time through the stack (a fifth of the kernel's time in a
-  // control step).
-  static const double exp_far = std::exp(-0.5 * kFarSquared) * (1.0 + 1e-9);
-  auto kernel = [sf2](const Eigen::Array4d& d2) -> Eigen::Array4d {
-    return sf2 * ((-0.5 * d2.min(kFarSquared)).exp() - exp_far).max(0.0);
-  };
-  int i = 0;
-  for (; i + 4 <= n; i += 4) r2.segment<4>(i) = kernel(r2.segment<4>(i));
-  if (i < n) {
-    Eigen::Array4d tail = Eigen::Array4d::Constant(kFarSquared);
-    tail.head(n - i) = r2.segment(i, n - i);
-    r2.segment(i, n - i) = kernel(tail).head(n - i);
+  for (int i = 0; i < blocked; i += 4) {
+    Double4 r2;
+    std::memcpy(&r2, k + i, sizeof(r2));
+    r2 *= -0.5;
+    ExpKernelRange(r2);
+    r2 *= sf2;
+    std::memcpy(k + i, &r2, sizeof(r2));
+  }
+  if (blocked < n) {
+    const int tail = n - blocked;
+    Double4 r2 = {0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < d; ++j) {
+      Double4 v = {0.0, 0.0, 0.0, 0.0};
+      for (int a = 0; a < tail; ++a) v[a] = p[j * ld + blocked + a] - q[j];
+      r2 += v * v;
+    }
+    r2 *= -0.5;
+    ExpKernelRange(r2);
+    for (int a = 0; a < tail; ++a) k[blocked + a] = sf2 * r2[a];
   }
 }
 

@@ -2,8 +2,12 @@ riskmpc_add_test(learning learning_test
   SOURCES
     allocation_test.cc
     gaussian_process_test.cc
+    kernel_exp_test.cc
     models_test.cc
     sparse_gp_test.cc
   DEPS riskmpc::learning nlohmann_json::nlohmann_json)
 # allocation_test.cc counts malloc calls (Eigen allocates with malloc).
 target_link_options(learning_test PRIVATE -Wl,--wrap=malloc)
+# kernel_exp_test.cc tests the kernel internal to the learning module.
+target_include_directories(learning_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/learning/src)

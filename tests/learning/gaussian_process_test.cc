@@ -210,6 +210,35 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePrediction) {
   }
 }
 
+// One factor per output, and a chunk of 16 inputs plus a padded one.
+TEST(GaussianProcess, BatchPredictionEqualsPointwisePredictionPerOutput) {
+  Matrix x, y, xq, unused;
+  SmoothData(40, 6, 3, 7, &x, &y);
+  SmoothData(21, 6, 1, 8, &xq, &unused);
+  GaussianProcess::Options options;
+  options.share_hyperparameters = false;
+  options.variance = GpVariance::kLatent;
+  GaussianProcess gp(options);
+  std::vector<GpHyperparameters> hyper;
+  for (int o = 0; o < 3; ++o) {
+    hyper.push_back(GpHyperparameters::Default(6));
+    hyper.back().lengthscales *= 0.5 + 0.4 * o;
+    hyper.back().signal_variance = 0.7 + o;
+  }
+  ASSERT_TRUE(gp.Fit(x, y, hyper, nullptr));
+  Matrix mean, var;
+  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  for (int q = 0; q < xq.rows(); ++q) {
+    const Vector xi = xq.row(q).transpose();
+    double m[3], v[3];
+    ASSERT_TRUE(gp.Predict(xi.data(), m, v, nullptr, nullptr));
+    for (int o = 0; o < 3; ++o) {
+      EXPECT_NEAR(mean(q, o), m[o], 1e-12 * (1.0 + std::abs(m[o])));
+      EXPECT_NEAR(var(q, o), v[o], 1e-12 * (1.0 + v[o]));
+    }
+  }
+}
+
 TEST(GaussianProcess, InterpolatesTheDataWhenNoiseIsSmall) {
   Matrix x, y;
   SmoothData(15, 2, 1, 9, &x, &y);

@@ -1,0 +1,84 @@
+// The GP kernel's exponential and kernel vector against std::exp.
+#include <gtest/gtest.h>
+
+#include <cfloat>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "rbf_internal.h"
+
+namespace riskmpc {
+namespace internal {
+namespace {
+
+double RelativeError(double got, double want) {
+  return std::abs(got - want) / want;
+}
+
+TEST(ExpKernelRange, IsWithinTwoUlpOfStdExpOverItsRange) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> x_of(-0.5 * kFarSquared, 0.0);
+  double worst = 0.0;
+  for (int i = 0; i < 50000; ++i) {
+    const double x[4] = {x_of(rng), x_of(rng), 1e-3 * x_of(rng) / kFarSquared,
+                         -0.5 * kFarSquared * i / 49999.0};
+    double e[4] = {x[0], x[1], x[2], x[3]};
+    ExpKernelRange(e);
+    for (int a = 0; a < 4; ++a) {
+      worst = std::max(worst, RelativeError(e[a], std::exp(x[a])));
+    }
+  }
+  EXPECT_LE(worst, 2.0 * DBL_EPSILON);
+  double zero[4] = {0.0, -0.0, 0.0, 0.0};
+  ExpKernelRange(zero);
+  EXPECT_EQ(zero[1], 1.0);
+}
+
+TEST(ExpKernelRange, IsZeroBeyondTheCutoffAndNormalUpToIt) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double edge = -0.5 * kFarSquared;
+  const double beyond[4] = {std::nextafter(edge, -inf), -1e3, -1e300, -inf};
+  double e[4] = {beyond[0], beyond[1], beyond[2], beyond[3]};
+  ExpKernelRange(e);
+  for (int a = 0; a < 4; ++a) EXPECT_EQ(e[a], 0.0) << beyond[a];
+  double edges[4] = {edge, edge, edge, edge};
+  ExpKernelRange(edges);
+  const double at_edge = edges[0];
+  EXPECT_GE(at_edge, DBL_MIN);  // normal, not subnormal
+  EXPECT_LE(RelativeError(at_edge, std::exp(edge)), 2.0 * DBL_EPSILON);
+}
+
+// Every n % 4 takes the padded tail; the points matrix has spare rows.
+TEST(RbfVector, MatchesTheDirectSumForEveryTailLength) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 2.0);
+  for (int n = 1; n <= 13; ++n) {
+    Matrix points(n + 3, 6);
+    for (int i = 0; i < points.rows(); ++i) {
+      for (int j = 0; j < 6; ++j) points(i, j) = normal(rng);
+    }
+    points(n - 1, 0) = 60.0;  // beyond the cutoff: exactly zero
+    double q[6], k[16];
+    for (double& v : q) v = normal(rng);
+    const double sf2 = 1.7;
+    RbfVector(q, points, n, sf2, k);
+    for (int i = 0; i < n; ++i) {
+      double r2 = 0.0;
+      for (int j = 0; j < 6; ++j) r2 += std::pow(points(i, j) - q[j], 2);
+      if (i == n - 1) {
+        EXPECT_EQ(k[i], 0.0);
+      } else {
+        // The sums may round differently (fused multiply-adds): the
+        // exponential turns an ulp of r2 into 0.5 r2 ulp relative.
+        EXPECT_LE(RelativeError(k[i], sf2 * std::exp(-0.5 * r2)),
+                  4.0 * DBL_EPSILON * (1.0 + r2))
+            << "n = " << n << ", i = " << i;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace riskmpc
