@@ -107,9 +107,13 @@ struct Instance {
   }
 };
 
-// One warm-started solve: the instance is solved once outside the timed
-// loop; each timed solve starts from that plan shifted by one stage, with
-// the multipliers of the previous solve (what the closed loop does).
+// One warm-started solve: the instance is solved to convergence once outside
+// the timed loop (a budget of 500 iterations); each timed solve, with the
+// closed loop's budget, starts from that plan shifted by one stage with its
+// multipliers, as in a closed loop whose previous stage converged. (From
+// the end of a first solve cut at the closed loop's budget, the K = 60
+// instance started far from converged and the growth in K measured
+// convergence from a poor start rather than the cost of a solve.)
 void BM_Solve(benchmark::State& state, std::string propagation,
               std::string risk, std::string solver_name) {
   const int horizon = static_cast<int>(state.range(0));
@@ -125,9 +129,14 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   po.horizon = horizon;
   MpcProblem problem(*propagator, *measure, po);
   if (!problem.SetStage(instance.stage, &error)) Die(error);
+  NlpSolverOptions converge = so;
+  converge.max_iterations = 500;
+  converge.max_time_seconds = 60.0;
+  auto reference = CreateNlpSolver(solver_name, converge, &error);
+  if (!reference) Die(error);
   Eigen::VectorXd solved = Eigen::VectorXd::Zero(problem.NumVariables());
   SolverWarmStart warm;
-  solver->Solve(problem, solved.data(), &warm);
+  const SolverSummary first = reference->Solve(problem, solved.data(), &warm);
   Eigen::VectorXd start = solved;
   start.head(start.size() - 2) = solved.tail(solved.size() - 2);
   int iterations = 0, evaluations = 0;
@@ -147,6 +156,10 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   state.counters["evaluations"] =
       benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
   state.counters["max_violation"] = violation;
+  // The reference solve: its iterations and whether it converged.
+  state.counters["reference_iterations"] = first.iterations;
+  state.counters["reference_converged"] =
+      first.termination == SolverTermination::kConverged ? 1.0 : 0.0;
 }
 
 // One propagation of the horizon with sensitivities on the same instance.

@@ -180,22 +180,33 @@ def render(raw, args):
         lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
                      f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
-              "| K | M | ceres_al solve | iterations | sqp solve | iterations | propagation |",
-              "|---|---|---|---|---|---|---|"]
+              "Each timed solve starts from the shifted plan of a reference solve of the instance (budget 500",
+              "iterations); \"reference\" gives that solve's iterations and whether it converged (c) or not (n).", "",
+              "| K | M | ceres_al solve | iterations | reference | sqp solve | iterations | reference | propagation |",
+              "|---|---|---|---|---|---|---|---|---|"]
+
+    def reference(sname):
+        it = counters(raw["mpc_solve"], sname, "reference_iterations")
+        conv = counters(raw["mpc_solve"], sname, "reference_converged")
+        if it is None:
+            return "-"
+        return f"{it:.0f} ({'c' if conv else 'n'})"
+
     for k, m in [(10, 50), (30, 25), (30, 50), (30, 100), (30, 200), (60, 50)]:
         row = f"| {k} | {m} |"
         for sv in ["ceres_al", "sqp"]:
             sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/K:{k}/M:{m}"
             it = counters(raw["mpc_solve"], sname, "iterations")
-            row += f" {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} |"
+            row += f" {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} | {reference(sname)} |"
         lines.append(row + f" {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
     lines += ["", "## One warm-started solve of the fixed DR-UT-MPC instance per solver (K = 30, M = 50)", "",
-              "| solver | solve | iterations | evaluations |", "|---|---|---|---|"]
+              "| solver | solve | iterations | evaluations | reference |", "|---|---|---|---|---|"]
     for sv in ["sqp", "ceres_al", "ceres_penalty", "ipopt"]:
         sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/K:30/M:50"
         it = counters(raw["mpc_solve"], sname, "iterations")
         ev = counters(raw["mpc_solve"], sname, "evaluations")
-        lines.append(f"| {sv} | {ms(g(sname))} | {'-' if it is None else f'{it:.0f}'} | {'-' if ev is None else f'{ev:.0f}'} |")
+        lines.append(f"| {sv} | {ms(g(sname))} | {'-' if it is None else f'{it:.0f}'} | "
+                     f"{'-' if ev is None else f'{ev:.0f}'} | {reference(sname)} |")
     lines += ["", "## Gaussian process (`gp_benchmark`)", "", "| benchmark | median |", "|---|---|"]
     for n in sorted(k for k in med if k.startswith("BM_Gp") or k.startswith("BM_Sparse")):
         lines.append(f"| `{n}` | {us(med[n])} |")
