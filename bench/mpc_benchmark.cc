@@ -44,9 +44,10 @@ struct Instance {
   std::unique_ptr<GpResidualModel> residual;
   std::unique_ptr<GpTransitionModel> transition;
   SafetyLoss loss{5.04};
+  int stage_horizon;
   MpcStage stage;
 
-  Instance(int horizon, int window) {
+  Instance(int horizon, int window) : stage_horizon(horizon) {
     // Ego data: the true plant driven by a gentle weave.
     VehiclePlant plant;
     plant.Reset(EgoState(0, 0, 0, 5.0));
@@ -85,35 +86,60 @@ struct Instance {
     transition = std::make_unique<GpTransitionModel>(to);
     if (!transition->Fit(env, true, &report)) Die(report.message);
 
+    stage = Build(EgoState(0, 0, 0, 5.0), ObstacleState(12.0, 1.5, 0.0, 3.3), 0,
+                  Input::Zero());
+  }
+
+  // The stage one control period later, as the closed loop would pose it:
+  // the ego moved by the true plant under u, the obstacle 0.1 s further on
+  // its path, the reference one stage on.
+  MpcStage Next(const Input& u) const {
+    VehiclePlant plant;
+    plant.Reset(stage.propagation.x0);
+    plant.Step(u, 0.1);
+    return Build(plant.Observe(),
+                 ObstacleState(12.33, 1.5, 0.0, 3.3 + 0.2 * std::sin(0.2)), 1,
+                 u);
+  }
+
+ private:
+  MpcStage Build(const EgoState& x0, const ObstacleState& obstacle, int offset,
+                 const Input& previous) const {
+    const int horizon = stage_horizon;
+    std::string error;
     auto ut = CreatePropagator("ut", PropagatorOptions(), &error);
     ObstacleForecast forecast;
-    if (!ut->ForecastObstacle(*transition, ObstacleState(12.0, 1.5, 0.0, 3.3),
-                              horizon, &forecast, &error)) {
+    if (!ut->ForecastObstacle(*transition, obstacle, horizon, &forecast,
+                              &error)) {
       Die(error);
     }
-    stage.propagation.nominal = &nominal;
-    stage.propagation.residual = residual.get();
-    stage.propagation.loss = &loss;
-    stage.propagation.x0 = EgoState(0, 0, 0, 5.0);
-    stage.propagation.horizon = horizon;
-    stage.propagation.obstacles.push_back(forecast);
+    MpcStage s;
+    s.propagation.nominal = &nominal;
+    s.propagation.residual = residual.get();
+    s.propagation.loss = &loss;
+    s.propagation.x0 = x0;
+    s.propagation.horizon = horizon;
+    s.propagation.obstacles.push_back(forecast);
     for (int k = 0; k <= horizon; ++k) {
-      stage.reference.push_back(EgoState(0.5 * k, 0, 0, 5.0));
-      stage.lane_centres.push_back(Eigen::Vector2d(0.5 * k, 0));
-      stage.lane_normals.push_back(Eigen::Vector2d(0, 1));
+      s.reference.push_back(EgoState(0.5 * (k + offset), 0, 0, 5.0));
+      s.lane_centres.push_back(Eigen::Vector2d(0.5 * (k + offset), 0));
+      s.lane_normals.push_back(Eigen::Vector2d(0, 1));
     }
-    stage.right_limit = -2.325;
-    stage.left_limit = 4.325;
+    s.previous_input = previous;
+    s.right_limit = -2.325;
+    s.left_limit = 4.325;
+    return s;
   }
 };
 
-// One warm-started solve: the instance is solved to convergence once outside
-// the timed loop (a budget of 500 iterations); each timed solve, with the
-// closed loop's budget, starts from that plan shifted by one stage with its
-// multipliers, as in a closed loop whose previous stage converged. (From
-// the end of a first solve cut at the closed loop's budget, the K = 60
-// instance started far from converged and the growth in K measured
-// convergence from a poor start rather than the cost of a solve.)
+// One warm-started solve, as in the closed loop: the instance is solved
+// to convergence once outside the timed loop (a budget of 500 iterations);
+// its first control moves the ego (true plant) and the obstacle one period
+// on, and each timed solve, with the closed loop's budget, solves that next
+// stage from the plan shifted by one stage and its multipliers. (Solving
+// the same instance again from its own shifted plan, as this benchmark did
+// before, starts from a perturbed optimum of an unchanged problem, and at
+// K = 60 and M = 100, 200 used the whole budget.)
 void BM_Solve(benchmark::State& state, std::string propagation,
               std::string risk, std::string solver_name) {
   const int horizon = static_cast<int>(state.range(0));
@@ -137,6 +163,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   Eigen::VectorXd solved = Eigen::VectorXd::Zero(problem.NumVariables());
   SolverWarmStart warm;
   const SolverSummary first = reference->Solve(problem, solved.data(), &warm);
+  if (!problem.SetStage(instance.Next(solved.head<2>()), &error)) Die(error);
   Eigen::VectorXd start = solved;
   start.head(start.size() - 2) = solved.tail(solved.size() - 2);
   int iterations = 0, evaluations = 0;

@@ -180,8 +180,9 @@ def render(raw, args):
         lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
                      f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
-              "Each timed solve starts from the shifted plan of a reference solve of the instance (budget 500",
-              "iterations); \"reference\" gives that solve's iterations and whether it converged (c) or not (n).", "",
+              "Each timed solve solves the next stage (the ego and the obstacle one control period on) from the",
+              "shifted plan of a reference solve of the instance (budget 500 iterations), as the closed loop does;",
+              "\"reference\" gives that solve's iterations and whether it converged (c) or not (n).", "",
               "| K | M | ceres_al solve | iterations | reference | sqp solve | iterations | reference | propagation |",
               "|---|---|---|---|---|---|---|---|---|"]
 
