@@ -3,9 +3,10 @@
 //   min_z 1/2 ||r(z)||^2 + rho/2 sum_i max(0, c_i(z) + shift_i)^2
 //   s.t.  lower <= z <= upper
 //
-// with one parameter block z and one dynamically sized cost function whose
-// residuals are [r(z); sqrt(rho) max(0, c(z) + shift)]. shift = 0 is the
-// quadratic penalty; shift = lambda / rho is the augmented Lagrangian.
+// in active-set passes, each with one parameter block (the variables not
+// held on a bound) and one dynamically sized cost function whose residuals
+// are [r(z); sqrt(rho) max(0, c(z) + shift)]. shift = 0 is the quadratic
+// penalty; shift = lambda / rho is the augmented Lagrangian.
 //
 //   PenalizedSolveResult result = SolvePenalized(&evaluator, rho, shift,
 //                                                options, 50, 0.1, z);
