@@ -655,14 +655,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   double* kr = scratch.vec(0);         // n x kLanes: k*, then v
   double* qz = kr + kLanes * n;        // d x kLanes: scaled inputs
   double* inv_diag = qz + kLanes * d;  // 1 / L_ii
-  auto load = [](const double* p) {
-    Double4 v;
-    std::memcpy(&v, p, sizeof(v));
-    return v;
-  };
-  auto store = [](double* p, const Double4& v) {
-    std::memcpy(p, &v, sizeof(v));
-  };
+  using internal::Four;
   for (const Block& block : blocks_) {
     const double sf2 = block.hyper.signal_variance;
     const int num_out = static_cast<int>(block.outputs.size());
@@ -687,14 +680,14 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
         for (int j = 0; j < d; ++j) {
           const double pij = points[j * pld + i];
           for (int p = 0; p < kPackets; ++p) {
-            const Double4 diff = load(qz + j * kLanes + 4 * p) - pij;
+            const Double4 diff = Four(qz + j * kLanes + 4 * p) - pij;
             r2[p] += diff * diff;
           }
         }
         for (int p = 0; p < kPackets; ++p) {
           r2[p] *= -0.5;
           internal::ExpKernelRange(r2[p]);
-          store(row + 4 * p, sf2 * r2[p]);
+          Four(row + 4 * p) = sf2 * r2[p];
         }
       }
       if (mean) {
@@ -704,7 +697,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
           Double4 acc[kPackets] = {};
           for (int i = 0; i < n; ++i) {
             for (int p = 0; p < kPackets; ++p) {
-              acc[p] += alpha[i] * load(kr + i * kLanes + 4 * p);
+              acc[p] += alpha[i] * Four(kr + i * kLanes + 4 * p);
             }
           }
           for (int c = 0; c < len; ++c) {
@@ -720,24 +713,24 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
       for (int i = 0; i < n; ++i) {
         Double4 even[kPackets], odd[kPackets] = {};
         for (int p = 0; p < kPackets; ++p)
-          even[p] = load(kr + i * kLanes + 4 * p);
+          even[p] = Four(kr + i * kLanes + 4 * p);
         int j = 0;
         for (; j + 1 < i; j += 2) {
           const double l0 = factor[j * ld + i], l1 = factor[(j + 1) * ld + i];
           for (int p = 0; p < kPackets; ++p) {
-            even[p] -= l0 * load(kr + j * kLanes + 4 * p);
-            odd[p] -= l1 * load(kr + (j + 1) * kLanes + 4 * p);
+            even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
+            odd[p] -= l1 * Four(kr + (j + 1) * kLanes + 4 * p);
           }
         }
         if (j < i) {
           const double l0 = factor[j * ld + i];
           for (int p = 0; p < kPackets; ++p) {
-            even[p] -= l0 * load(kr + j * kLanes + 4 * p);
+            even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
           }
         }
         for (int p = 0; p < kPackets; ++p) {
           const Double4 v = (even[p] + odd[p]) * inv_diag[i];
-          store(kr + i * kLanes + 4 * p, v);
+          Four(kr + i * kLanes + 4 * p) = v;
           ss[p] += v * v;
         }
       }

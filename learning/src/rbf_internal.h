@@ -41,6 +41,16 @@ constexpr double kFarSquared = 1200.0;
 // Four doubles in the vector registers (one AVX register, two SSE2 ones).
 typedef double Double4 __attribute__((vector_size(32)));
 typedef std::uint64_t Bits4 __attribute__((vector_size(32)));
+// The same at any double's address, and allowed to alias doubles: four
+// doubles of an array seen as one vector (an unaligned load or store).
+typedef double UnalignedDouble4
+    __attribute__((vector_size(32), aligned(8), may_alias));
+inline const UnalignedDouble4& Four(const double* p) {
+  return *reinterpret_cast<const UnalignedDouble4*>(p);
+}
+inline UnalignedDouble4& Four(double* p) {
+  return *reinterpret_cast<UnalignedDouble4*>(p);
+}
 
 // v_a <- exp(v_a), a = 0..3, for v_a in [-kFarSquared / 2, 0] within 2 ulp of
 // the exact value, and exactly 0 below that range (the kernel's far cutoff:
