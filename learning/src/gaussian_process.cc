@@ -3,7 +3,6 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "rbf_internal.h"
@@ -648,14 +647,15 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   // four): the kernel rows, the mean and the forward substitution
   // L v = k* then run on four packets at once, each row of L a scalar
   // broadcast. Eigen's blocked triangular solve with 13 right-hand sides
-  // packed its operands and ran at a third of this speed.
+  // spent half its time packing operands (with this kernel's exponential
+  // too, a batch of 13 takes 2.9 instead of 5.0 us).
   using internal::Double4;
+  using internal::Four;
   constexpr int kLanes = 16, kPackets = kLanes / 4;
   internal::Scratch scratch(kLanes * (n + d) + n, 1);
   double* kr = scratch.vec(0);         // n x kLanes: k*, then v
   double* qz = kr + kLanes * n;        // d x kLanes: scaled inputs
   double* inv_diag = qz + kLanes * d;  // 1 / L_ii
-  using internal::Four;
   for (const Block& block : blocks_) {
     const double sf2 = block.hyper.signal_variance;
     const int num_out = static_cast<int>(block.outputs.size());

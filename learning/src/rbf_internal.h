@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -95,14 +94,6 @@ inline void ExpKernelRange(Double4& v) {
   v = (Double4)((Bits4)(p * (Double4)scale) & keep);
 }
 
-// The same on four doubles in memory.
-inline void ExpKernelRange(double* v) {
-  Double4 x;
-  std::memcpy(&x, v, sizeof(x));
-  ExpKernelRange(x);
-  std::memcpy(v, &x, sizeof(x));
-}
-
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. One column per input
 // dimension, so every loop runs down contiguous memory in blocks of four;
@@ -120,25 +111,18 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     const Double4 qj = Double4{} + q[j];
     const double* pj = p + j * ld;
     for (int i = 0; i < blocked; i += 4) {
-      Double4 v, r2;
-      std::memcpy(&v, pj + i, sizeof(v));
-      v -= qj;
+      const Double4 v = Four(pj + i) - qj;
       if (j == 0) {
-        r2 = v * v;
+        Four(k + i) = v * v;
       } else {
-        std::memcpy(&r2, k + i, sizeof(r2));
-        r2 += v * v;
+        Four(k + i) += v * v;
       }
-      std::memcpy(k + i, &r2, sizeof(r2));
     }
   }
   for (int i = 0; i < blocked; i += 4) {
-    Double4 r2;
-    std::memcpy(&r2, k + i, sizeof(r2));
-    r2 *= -0.5;
+    Double4 r2 = -0.5 * Four(k + i);
     ExpKernelRange(r2);
-    r2 *= sf2;
-    std::memcpy(k + i, &r2, sizeof(r2));
+    Four(k + i) = sf2 * r2;
   }
   if (blocked < n) {
     const int tail = n - blocked;

@@ -23,14 +23,14 @@ TEST(ExpKernelRange, IsWithinTwoUlpOfStdExpOverItsRange) {
   for (int i = 0; i < 50000; ++i) {
     const double x[4] = {x_of(rng), x_of(rng), 1e-3 * x_of(rng) / kFarSquared,
                          -0.5 * kFarSquared * i / 49999.0};
-    double e[4] = {x[0], x[1], x[2], x[3]};
+    Double4 e = {x[0], x[1], x[2], x[3]};
     ExpKernelRange(e);
     for (int a = 0; a < 4; ++a) {
       worst = std::max(worst, RelativeError(e[a], std::exp(x[a])));
     }
   }
   EXPECT_LE(worst, 2.0 * DBL_EPSILON);
-  double zero[4] = {0.0, -0.0, 0.0, 0.0};
+  Double4 zero = {0.0, -0.0, 0.0, 0.0};
   ExpKernelRange(zero);
   EXPECT_EQ(zero[1], 1.0);
 }
@@ -39,10 +39,10 @@ TEST(ExpKernelRange, IsZeroBeyondTheCutoffAndNormalUpToIt) {
   const double inf = std::numeric_limits<double>::infinity();
   const double edge = -0.5 * kFarSquared;
   const double beyond[4] = {std::nextafter(edge, -inf), -1e3, -1e300, -inf};
-  double e[4] = {beyond[0], beyond[1], beyond[2], beyond[3]};
+  Double4 e = {beyond[0], beyond[1], beyond[2], beyond[3]};
   ExpKernelRange(e);
   for (int a = 0; a < 4; ++a) EXPECT_EQ(e[a], 0.0) << beyond[a];
-  double edges[4] = {edge, edge, edge, edge};
+  Double4 edges = {edge, edge, edge, edge};
   ExpKernelRange(edges);
   const double at_edge = edges[0];
   EXPECT_GE(at_edge, DBL_MIN);  // normal, not subnormal
