@@ -207,7 +207,7 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   // full point with the held variables at their values.
   std::vector<int> free;
   Eigen::VectorXd y, y_lower, y_upper;
-  Eigen::VectorXd full = Eigen::Map<const Eigen::VectorXd>(z, n);
+  Eigen::VectorXd full;
 
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
