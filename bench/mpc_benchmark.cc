@@ -44,10 +44,9 @@ struct Instance {
   std::unique_ptr<GpResidualModel> residual;
   std::unique_ptr<GpTransitionModel> transition;
   SafetyLoss loss{5.04};
-  int stage_horizon;
   MpcStage stage;
 
-  Instance(int horizon, int window) : stage_horizon(horizon) {
+  Instance(int horizon, int window) {
     // Ego data: the true plant driven by a gentle weave.
     VehiclePlant plant;
     plant.Reset(EgoState(0, 0, 0, 5.0));
@@ -86,8 +85,8 @@ struct Instance {
     transition = std::make_unique<GpTransitionModel>(to);
     if (!transition->Fit(env, true, &report)) Die(report.message);
 
-    stage = Build(EgoState(0, 0, 0, 5.0), ObstacleState(12.0, 1.5, 0.0, 3.3), 0,
-                  Input::Zero());
+    stage = Build(horizon, EgoState(0, 0, 0, 5.0),
+                  ObstacleState(12.0, 1.5, 0.0, 3.3), 0, Input::Zero());
   }
 
   // The stage one control period later, as the closed loop would pose it:
@@ -97,15 +96,14 @@ struct Instance {
     VehiclePlant plant;
     plant.Reset(stage.propagation.x0);
     plant.Step(u, 0.1);
-    return Build(plant.Observe(),
+    return Build(stage.propagation.horizon, plant.Observe(),
                  ObstacleState(12.33, 1.5, 0.0, 3.3 + 0.2 * std::sin(0.2)), 1,
                  u);
   }
 
  private:
-  MpcStage Build(const EgoState& x0, const ObstacleState& obstacle, int offset,
-                 const Input& previous) const {
-    const int horizon = stage_horizon;
+  MpcStage Build(int horizon, const EgoState& x0, const ObstacleState& obstacle,
+                 int offset, const Input& previous) const {
     std::string error;
     auto ut = CreatePropagator("ut", PropagatorOptions(), &error);
     ObstacleForecast forecast;
