@@ -9,4 +9,5 @@ riskmpc_add_module(learning
     src/hyperparameter_fit.cc
     src/mean_variance_model.cc
     src/sparse_gp.cc
+    src/triangular_solve.cc
   DEPS riskmpc::core)

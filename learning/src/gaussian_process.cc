@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "rbf_internal.h"
+#include "triangular_internal.h"
 
 namespace riskmpc {
 
@@ -356,7 +357,7 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
         return false;
       }
     }
-    kl.triangularView<Eigen::StrictlyUpper>().setZero();
+    internal::MirrorLower(block.factor.data(), capacity_, n);
     if (jitter > 0.0) {
       report->warnings.push_back("jitter " + Num(jitter) +
                                  " added to the kernel diagonal of output " +
@@ -375,6 +376,8 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
       kl.transpose().triangularView<Eigen::Upper>().solveInPlace(a);
     }
     block.log_det = 2.0 * kl.diagonal().array().log().sum();
+    block.inv_diag = Vector::Zero(capacity_);
+    block.inv_diag.head(n) = kl.diagonal().cwiseInverse();
     for (int c = 0; c < q; ++c) {
       const int o = block.outputs[c];
       const double fit = t_.col(o).head(n).dot(block.alpha.col(c).head(n));
@@ -500,6 +503,8 @@ bool GaussianProcess::Slide(const double* x, const double* y,
       l.transpose().solveInPlace(block.alpha.col(c).head(n));
     }
     block.log_det = 2.0 * block.factor.diagonal().head(n).array().log().sum();
+    block.inv_diag.head(n) = block.factor.diagonal().head(n).cwiseInverse();
+    internal::MirrorLower(block.factor.data(), capacity_, n);
     for (size_t c = 0; c < block.outputs.size(); ++c) {
       const int o = block.outputs[c];
       report->log_marginal_likelihood[o] =
@@ -588,8 +593,10 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
     if (variance == nullptr && variance_jacobian == nullptr) continue;
     Eigen::Map<Vector> vv(v, n);
     vv = kv;
-    auto l = block.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>();
-    l.solveInPlace(vv);
+    const double* factor = block.factor.data();
+    const Eigen::Index ld = block.factor.rows();
+    const double* inv_diag = block.inv_diag.data();
+    internal::SolveLower(factor, ld, n, inv_diag, v);
     double latent = sf2 - vv.squaredNorm();
     if (latent < 0.0) latent = 0.0;  // round-off at the data
     const double var = latent + (options_.variance == GpVariance::kWithNoise
@@ -597,10 +604,7 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                                      : 0.0);
     if (!std::isfinite(var)) return false;
     if (variance_jacobian != nullptr) {
-      block.factor.topLeftCorner(n, n)
-          .transpose()
-          .triangularView<Eigen::Upper>()
-          .solveInPlace(vv);  // w = K^-1 k*
+      internal::SolveUpper(factor, ld, n, inv_diag, v);  // w = K^-1 k*
       for (int i = 0; i < n; ++i) c[i] = k[i] * v[i];
       internal::RbfGradient(q, block.points, n, c, g);
     }
@@ -652,10 +656,9 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   using internal::Double4;
   using internal::Four;
   constexpr int kLanes = 16, kPackets = kLanes / 4;
-  internal::Scratch scratch(kLanes * (n + d) + n, 1);
-  double* kr = scratch.vec(0);         // n x kLanes: k*, then v
-  double* qz = kr + kLanes * n;        // d x kLanes: scaled inputs
-  double* inv_diag = qz + kLanes * d;  // 1 / L_ii
+  internal::Scratch scratch(kLanes * (n + d), 1);
+  double* kr = scratch.vec(0);   // n x kLanes: k*, then v
+  double* qz = kr + kLanes * n;  // d x kLanes: scaled inputs
   for (const Block& block : blocks_) {
     const double sf2 = block.hyper.signal_variance;
     const int num_out = static_cast<int>(block.outputs.size());
@@ -663,7 +666,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
     const Eigen::Index ld = block.factor.rows();
     const double* points = block.points.data();
     const Eigen::Index pld = block.points.rows();
-    for (int i = 0; i < n; ++i) inv_diag[i] = 1.0 / factor[i * ld + i];
+    const double* inv_diag = block.inv_diag.data();
     for (int start = 0; start < b; start += kLanes) {
       const int len = std::min(kLanes, b - start);
       // Unused lanes repeat the first input: finite, and discarded.
@@ -711,19 +714,20 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
       // packet (eight independent chains keep both FMA units busy).
       Double4 ss[kPackets] = {};
       for (int i = 0; i < n; ++i) {
+        const double* row = factor + i * ld;  // L_ij = row[j] (mirrored)
         Double4 even[kPackets], odd[kPackets] = {};
         for (int p = 0; p < kPackets; ++p)
           even[p] = Four(kr + i * kLanes + 4 * p);
         int j = 0;
         for (; j + 1 < i; j += 2) {
-          const double l0 = factor[j * ld + i], l1 = factor[(j + 1) * ld + i];
+          const double l0 = row[j], l1 = row[j + 1];
           for (int p = 0; p < kPackets; ++p) {
             even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
             odd[p] -= l1 * Four(kr + (j + 1) * kLanes + 4 * p);
           }
         }
         if (j < i) {
-          const double l0 = factor[j * ld + i];
+          const double l0 = row[j];
           for (int p = 0; p < kPackets; ++p) {
             even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
           }

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "rbf_internal.h"
+#include "triangular_internal.h"
 
 namespace riskmpc {
 
@@ -179,6 +180,10 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   points_ = pu;
   lu_ = lu;
   lb_ = lb;
+  lu_inv_diag_ = lu_.diagonal().cwiseInverse();
+  lb_inv_diag_ = lb_.diagonal().cwiseInverse();
+  internal::MirrorLower(lu_.data(), lu_.rows(), m);
+  internal::MirrorLower(lb_.data(), lb_.rows(), m);
   alpha_ = alpha;
   elbo_ = elbo;
   report->total_log_marginal_likelihood = elbo;
@@ -225,9 +230,11 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
   if (variance == nullptr && variance_jacobian == nullptr) return true;
   Eigen::Map<Vector> av(a, m), bv(c, m);
   av = kv;
-  lu_.triangularView<Eigen::Lower>().solveInPlace(av);  // a = Lu^-1 k
+  internal::SolveLower(lu_.data(), lu_.rows(), m, lu_inv_diag_.data(),
+                       a);  // a = Lu^-1 k
   bv = av;
-  lb_.triangularView<Eigen::Lower>().solveInPlace(bv);  // b = LB^-1 a
+  internal::SolveLower(lb_.data(), lb_.rows(), m, lb_inv_diag_.data(),
+                       c);  // b = LB^-1 a
   double latent = sf2 - av.squaredNorm() + bv.squaredNorm();
   if (latent < 0.0) latent = 0.0;
   const double var = latent + (options_.variance == GpVariance::kWithNoise
@@ -235,9 +242,9 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
                                    : 0.0);
   if (variance_jacobian) {
     // w = Lu^-T (a - LB^-T b); d latent / dq = -2 w^T dk/dq.
-    lb_.transpose().triangularView<Eigen::Upper>().solveInPlace(bv);
+    internal::SolveUpper(lb_.data(), lb_.rows(), m, lb_inv_diag_.data(), c);
     av -= bv;
-    lu_.transpose().triangularView<Eigen::Upper>().solveInPlace(av);
+    internal::SolveUpper(lu_.data(), lu_.rows(), m, lu_inv_diag_.data(), a);
     for (int i = 0; i < m; ++i) c[i] = k[i] * a[i];
     internal::RbfGradient(q, points_, m, c, g);
   }

@@ -5,6 +5,7 @@ riskmpc_add_test(learning learning_test
     kernel_exp_test.cc
     models_test.cc
     sparse_gp_test.cc
+    triangular_solve_test.cc
   DEPS riskmpc::learning nlohmann_json::nlohmann_json)
 # allocation_test.cc counts malloc calls (Eigen allocates with malloc).
 target_link_options(learning_test PRIVATE -Wl,--wrap=malloc)

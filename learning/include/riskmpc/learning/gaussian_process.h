@@ -146,8 +146,12 @@ class GaussianProcess {
     GpHyperparameters hyper;
     Vector inv_lengthscales;  // d
     Matrix points;            // capacity x d: z / l, point i in row i
-    Matrix factor;            // capacity x capacity, lower
-    Matrix alpha;             // capacity x outputs.size()
+    // capacity x capacity: L in the lower triangle and L^T above it (row i
+    // of L is column i from the top), so that both triangular solves and
+    // the batch's substitution read contiguous columns.
+    Matrix factor;
+    Vector inv_diag;  // capacity: 1 / factor(i, i) for i < n
+    Matrix alpha;     // capacity x outputs.size()
     double jitter = 0.0;
     double log_det = 0.0;
   };

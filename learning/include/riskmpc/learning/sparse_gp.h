@@ -67,9 +67,11 @@ class SparseGp {
   GpHyperparameters hyper_;
   Vector inv_lengthscales_, x_mean_, x_scale_, y_mean_, y_scale_;
   Matrix points_;  // m x d, standardised Z / l, inducing input i in row i
-  Matrix lu_;      // chol(Kuu + jitter)
-  Matrix lb_;      // chol(I + A A^T), A = Lu^-1 Kuf / sn
-  Matrix alpha_;   // m x p
+  // Lower factors, each mirrored (its transpose above the diagonal).
+  Matrix lu_;                         // chol(Kuu + jitter)
+  Matrix lb_;                         // chol(I + A A^T), A = Lu^-1 Kuf / sn
+  Vector lu_inv_diag_, lb_inv_diag_;  // reciprocals of their diagonals
+  Matrix alpha_;                      // m x p
   double elbo_ = 0.0;
 };
 
