@@ -322,7 +322,7 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     const Vector& l = block.hyper.lengthscales;
     block.inv_lengthscales = l.size() == 1 ? Vector::Constant(d, 1.0 / l(0))
                                            : Vector((1.0 / l.array()).matrix());
-    block.points = Matrix::Zero(capacity_, d);
+    block.points = Matrix::Zero(internal::PaddedRows(capacity_), d);
     for (int i = 0; i < n; ++i) {
       block.points.row(i) =
           (z_.col(i).array() * block.inv_lengthscales.array()).transpose();

@@ -94,38 +94,43 @@ inline void ExpKernelRange(Double4& v) {
   v = (Double4)((Bits4)(p * (Double4)scale) & keep);
 }
 
+// Rows of storage for n points such that the kernel's last block of four
+// reads inside it (see RbfVector).
+inline int PaddedRows(int n) { return (n + 3) & ~3; }
+
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
-// is row i) and q already divided by the lengthscales. One column per input
-// dimension, so every loop runs down contiguous memory in blocks of four;
-// the last n % 4 points take one padded block. Explicit blocks, not Eigen
-// expressions: on a dynamic-size map Eigen computes an unaligned head and
-// the tail one entry at a time in every pass. With both changes the kernel
-// at n = 50, d = 6 takes 108 ns instead of 174 (same-run microbenchmark).
+// is row i) and q already divided by the lengthscales. Four points at a
+// time, each packet's squared distance summed in a register over the d
+// columns, then its exponential. Explicit blocks, not Eigen expressions: on
+// a dynamic-size map Eigen computes an unaligned head and the tail one entry
+// at a time in every pass. When P has PaddedRows(n) rows, the last n % 4
+// points are one more packet whose extra lanes are computed and dropped
+// (rows beyond n must hold finite values); otherwise they are assembled one
+// entry at a time, which stalls on the narrow stores.
 inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
                       double* k) {
   const int d = static_cast<int>(points.cols());
   const double* p = points.data();
   const Eigen::Index ld = points.rows();
   const int blocked = n & ~3;
-  for (int j = 0; j < d; ++j) {
-    const Double4 qj = Double4{} + q[j];
-    const double* pj = p + j * ld;
-    for (int i = 0; i < blocked; i += 4) {
-      const Double4 v = Four(pj + i) - qj;
-      if (j == 0) {
-        Four(k + i) = v * v;
-      } else {
-        Four(k + i) += v * v;
-      }
+  const int tail = n - blocked;
+  const int packets = tail > 0 && ld >= blocked + 4 ? blocked + 4 : blocked;
+  for (int i = 0; i < packets; i += 4) {
+    Double4 r2 = {0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < d; ++j) {
+      const Double4 v = Four(p + j * ld + i) - q[j];
+      r2 += v * v;
+    }
+    r2 *= -0.5;
+    ExpKernelRange(r2);
+    r2 *= sf2;
+    if (i < blocked) {
+      Four(k + i) = r2;
+    } else {
+      for (int a = 0; a < tail; ++a) k[i + a] = r2[a];
     }
   }
-  for (int i = 0; i < blocked; i += 4) {
-    Double4 r2 = -0.5 * Four(k + i);
-    ExpKernelRange(r2);
-    Four(k + i) = sf2 * r2;
-  }
-  if (blocked < n) {
-    const int tail = n - blocked;
+  if (packets == blocked && tail > 0) {
     Double4 r2 = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < d; ++j) {
       Double4 v = {0.0, 0.0, 0.0, 0.0};
@@ -139,13 +144,30 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
 }
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.
+// One pass over the points per eight dimensions, the sums in registers.
 inline void RbfGradient(const double* q, const Matrix& points, int n,
                         const double* c, double* g) {
   const int d = static_cast<int>(points.cols());
-  Eigen::Map<const Vector> cv(c, n);
-  const double sum_c = cv.sum();
-  for (int j = 0; j < d; ++j) {
-    g[j] = points.col(j).head(n).dot(cv) - q[j] * sum_c;
+  const double* p = points.data();
+  const Eigen::Index ld = points.rows();
+  const int blocked = n & ~3;
+  double sum_c = 0.0;
+  for (int i = 0; i < n; ++i) sum_c += c[i];
+  constexpr int kChunk = 8;
+  for (int j0 = 0; j0 < d; j0 += kChunk) {
+    const int width = d - j0 < kChunk ? d - j0 : kChunk;
+    Double4 acc[kChunk] = {};
+    for (int i = 0; i < blocked; i += 4) {
+      const Double4 ci = Four(c + i);
+      for (int j = 0; j < width; ++j) {
+        acc[j] += Four(p + (j0 + j) * ld + i) * ci;
+      }
+    }
+    for (int j = 0; j < width; ++j) {
+      double s = (acc[j][0] + acc[j][1]) + (acc[j][2] + acc[j][3]);
+      for (int i = blocked; i < n; ++i) s += p[(j0 + j) * ld + i] * c[i];
+      g[j0 + j] = s - q[j0 + j] * sum_c;
+    }
   }
 }
 

@@ -177,7 +177,8 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   x_scale_ = xs;
   y_mean_ = ym;
   y_scale_ = ys;
-  points_ = pu;
+  points_ = Matrix::Zero(internal::PaddedRows(m), d);  // see RbfVector
+  points_.topRows(m) = pu;
   lu_ = lu;
   lb_ = lb;
   lu_inv_diag_ = lu_.diagonal().cwiseInverse();

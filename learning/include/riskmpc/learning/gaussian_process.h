@@ -145,7 +145,7 @@ class GaussianProcess {
     std::vector<int> outputs;
     GpHyperparameters hyper;
     Vector inv_lengthscales;  // d
-    Matrix points;            // capacity x d: z / l, point i in row i
+    Matrix points;  // PaddedRows(capacity) x d: z / l, point i in row i
     // capacity x capacity: L in the lower triangle and L^T above it (row i
     // of L is column i from the top), so that both triangular solves and
     // the batch's substitution read contiguous columns.

@@ -66,7 +66,8 @@ class SparseGp {
   int input_dim_ = 0, output_dim_ = 0, num_inducing_ = 0;
   GpHyperparameters hyper_;
   Vector inv_lengthscales_, x_mean_, x_scale_, y_mean_, y_scale_;
-  Matrix points_;  // m x d, standardised Z / l, inducing input i in row i
+  // Standardised Z / l, inducing input i in row i; PaddedRows(m) x d.
+  Matrix points_;
   // Lower factors, each mirrored (its transpose above the diagonal).
   Matrix lu_;                         // chol(Kuu + jitter)
   Matrix lb_;                         // chol(I + A A^T), A = Lu^-1 Kuf / sn
