@@ -362,8 +362,12 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "scenario",     "methods", "seeds",          "first_seed",
       "jobs",         "steps",   "format",         "output",
       "trajectories", "shard",   "min_lengthscale"};
-  static const std::set<std::string> kBoolean = {"list", "help", "no_timing",
-                                                 "quiet", "stop_on_collision"};
+  static const std::set<std::string> kBoolean = {"list",
+                                                 "help",
+                                                 "no_timing",
+                                                 "quiet",
+                                                 "stop_on_collision",
+                                                 "no_ceres_line_search"};
   bool in_merge = false;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
@@ -411,6 +415,7 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (name == "no_timing") o.timing = false;
       if (name == "quiet") o.quiet = true;
       if (name == "stop_on_collision") o.stop_on_collision = true;
+      if (name == "no_ceres_line_search") o.ceres_line_search = false;
       continue;
     }
     if (!kValued.count(name)) {
@@ -527,6 +532,9 @@ prints per-method statistics in the style of the paper's Table I.
   --stop_on_collision        end a run at its first collision
   --min_lengthscale=X        floor on the learned GPs' lengthscales
                              (standardised units; default 0: none)
+  --no_ceres_line_search     ceres_al and ceres_penalty without Ceres'
+                             projected line search (a study; the presets
+                             keep it)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -594,12 +602,13 @@ std::string TrajectoryFileName(const std::string& method, uint64_t seed) {
 namespace {
 
 std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
-                                                   double min_lengthscale,
+                                                   const RunSettings& settings,
                                                    RunRecord* record,
                                                    std::string* error) {
   MethodSpec spec;
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
-  spec.min_lengthscale = min_lengthscale;
+  spec.min_lengthscale = settings.min_lengthscale;
+  spec.ceres_line_search = settings.ceres_line_search;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -619,8 +628,7 @@ RunRecord RunOneJobOrThrow(const Scenario& scenario, const AblationJob& job,
   std::unique_ptr<Controller> controller =
       settings.controller_factory
           ? settings.controller_factory(job, &record, &error)
-          : CreateMethodController(job, settings.min_lengthscale, &record,
-                                   &error);
+          : CreateMethodController(job, settings, &record, &error);
   if (!controller) {
     record.error = error.empty() ? "no controller created" : error;
     return record;
@@ -788,6 +796,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["steps"] = report.steps;
   j["stop_on_collision"] = report.stop_on_collision;
   j["min_lengthscale"] = report.min_lengthscale;
+  j["ceres_line_search"] = report.ceres_line_search;
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -841,6 +850,9 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
      << (report.stop_on_collision ? ", runs end at a collision" : "");
   if (report.min_lengthscale > 0.0) {
     os << ", GP lengthscales >= " << report.min_lengthscale;
+  }
+  if (!report.ceres_line_search) {
+    os << ", Ceres' projected line search off";
   }
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
@@ -973,6 +985,7 @@ Json ConfigJson(const AblationReport& report) {
   c["steps"] = report.steps;
   c["stop_on_collision"] = report.stop_on_collision;
   c["min_lengthscale"] = report.min_lengthscale;
+  c["ceres_line_search"] = report.ceres_line_search;
   return c;
 }
 
@@ -1046,6 +1059,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
         merged.min_lengthscale = c.value("min_lengthscale", 0.0);
+        merged.ceres_line_search = c.value("ceres_line_search", true);
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1215,6 +1229,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.steps = o.steps > 0 ? o.steps : scenario->steps;
   report.stop_on_collision = o.stop_on_collision;
   report.min_lengthscale = o.min_lengthscale;
+  report.ceres_line_search = o.ceres_line_search;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1223,6 +1238,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.steps = report.steps;
   settings.stop_on_collision = o.stop_on_collision;
   settings.min_lengthscale = o.min_lengthscale;
+  settings.ceres_line_search = o.ceres_line_search;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

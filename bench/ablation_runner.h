@@ -45,6 +45,9 @@ struct AblationOptions {
   // Floor on the lengthscales the learned GPs (ego residual and obstacles)
   // may choose, in standardised input units; 0: none (the presets).
   double min_lengthscale = 0.0;
+  // Ceres' projected line search in ceres_al and ceres_penalty (false:
+  // --no_ceres_line_search, for a study of it; the presets keep it).
+  bool ceres_line_search = true;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -110,8 +113,9 @@ using JobControllerFactory = std::function<std::unique_ptr<Controller>(
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;  // AblationOptions::min_lengthscale
-  std::string trajectories;      // directory, or empty
+  double min_lengthscale = 0.0;   // AblationOptions::min_lengthscale
+  bool ceres_line_search = true;  // AblationOptions::ceres_line_search
+  std::string trajectories;       // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -178,7 +182,8 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;  // of the learned GPs; 0: none
+  double min_lengthscale = 0.0;   // of the learned GPs; 0: none
+  bool ceres_line_search = true;  // AblationOptions::ceres_line_search
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

@@ -226,6 +226,10 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   solver_options.logging_type =
       options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver_options.update_state_every_iteration = true;
+  // Ceres skips its projected line search when this is 0.
+  if (!options.ceres_line_search) {
+    solver_options.max_num_line_search_step_size_iterations = 0;
+  }
 
   // Active-set passes: each pass is one Ceres solve with the active bounds
   // held constant; a pass ends at convergence or when a new bound is hit.

@@ -166,6 +166,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.solver_options.max_iterations = spec.max_iterations > 0
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
+  o.solver_options.ceres_line_search = spec.ceres_line_search;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;

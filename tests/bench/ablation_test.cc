@@ -111,6 +111,7 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_FALSE(o.merging());
   EXPECT_TRUE(o.timing);
   EXPECT_EQ(o.min_lengthscale, 0.0);
+  EXPECT_TRUE(o.ceres_line_search);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -120,7 +121,8 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
       {"--scenario=highway_cut_in", "--methods=a, b/c/d ,e", "--seeds", "7",
        "--first_seed=100", "--jobs=3", "--steps=50", "--format=csv",
        "--output=x.csv", "--trajectories", "dir", "--shard=1/4", "--no_timing",
-       "--stop_on_collision", "--quiet", "--min_lengthscale", "0.5"},
+       "--stop_on_collision", "--quiet", "--min_lengthscale", "0.5",
+       "--no_ceres_line_search"},
       &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -138,6 +140,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_TRUE(o.stop_on_collision);
   EXPECT_TRUE(o.quiet);
   EXPECT_EQ(o.min_lengthscale, 0.5);
+  EXPECT_FALSE(o.ceres_line_search);
 }
 
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {

@@ -659,6 +659,9 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   NlpSolverOptions limited_memory = options;
   limited_memory.ipopt_hessian = "limited-memory";
   configurations.emplace_back("ipopt", limited_memory);
+  NlpSolverOptions no_line_search = options;
+  no_line_search.ceres_line_search = false;
+  configurations.emplace_back("ceres_al", no_line_search);
   double reference = 0.0;
   for (size_t i = 0; i < configurations.size(); ++i) {
     auto solver = MakeSolver(configurations[i].first, configurations[i].second);

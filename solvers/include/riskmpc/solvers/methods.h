@@ -35,6 +35,8 @@ struct MethodSpec {
   // Floor on the lengthscales of the learned GPs (ego residual and
   // obstacles), in standardised input units; 0: none (the paper's fit).
   double min_lengthscale = 0.0;
+  // NlpSolverOptions::ceres_line_search (ceres_penalty and ceres_al).
+  bool ceres_line_search = true;
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
