@@ -4,12 +4,36 @@
 namespace riskmpc {
 namespace internal {
 
-// O(n^2) with strided reads: at M = 500 it is a third of a window update
-// (about 70 of 200 us), at M = 50 about 1 of 5.5 us.
+// Four by four tiles, each four column loads, a transpose in registers and
+// four column stores; the diagonal tiles and the last n % 4 rows one entry
+// at a time. Entry by entry, with strided reads, the mirror took about a
+// third of a window update at M = 500.
 void MirrorLower(double* a, Eigen::Index ld, int n) {
+  const int n4 = n & ~3;
+  const Bits4 lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7};
+  const Bits4 first = {0, 1, 4, 5}, second = {2, 3, 6, 7};
+  for (int c0 = 0; c0 < n4; c0 += 4) {
+    for (int r0 = c0 + 4; r0 < n4; r0 += 4) {
+      // k_j[i] = a(r0 + i, c0 + j).
+      const Double4 k0 = Four(a + c0 * ld + r0);
+      const Double4 k1 = Four(a + (c0 + 1) * ld + r0);
+      const Double4 k2 = Four(a + (c0 + 2) * ld + r0);
+      const Double4 k3 = Four(a + (c0 + 3) * ld + r0);
+      const Double4 t0 = __builtin_shuffle(k0, k1, lo);
+      const Double4 t1 = __builtin_shuffle(k0, k1, hi);
+      const Double4 t2 = __builtin_shuffle(k2, k3, lo);
+      const Double4 t3 = __builtin_shuffle(k2, k3, hi);
+      // Row i of the tile goes to column r0 + i, rows c0 .. c0 + 3.
+      Four(a + r0 * ld + c0) = __builtin_shuffle(t0, t2, first);
+      Four(a + (r0 + 1) * ld + c0) = __builtin_shuffle(t1, t3, first);
+      Four(a + (r0 + 2) * ld + c0) = __builtin_shuffle(t0, t2, second);
+      Four(a + (r0 + 3) * ld + c0) = __builtin_shuffle(t1, t3, second);
+    }
+  }
   for (int c = 1; c < n; ++c) {
     double* col = a + c * ld;
-    for (int r = 0; r < c; ++r) col[r] = a[r * ld + c];
+    // Rows above c's diagonal tile came from the tiles (for c < n4).
+    for (int r = c < n4 ? (c & ~3) : 0; r < c; ++r) col[r] = a[r * ld + c];
   }
 }
 
