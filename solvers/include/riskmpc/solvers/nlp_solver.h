@@ -45,9 +45,9 @@ struct NlpSolverOptions {
   // ceres_penalty / ceres_al: Ceres' projected Armijo line search after
   // every trust-region step of the bounded problem. It evaluates the
   // Jacobian at each candidate, accepted or not; off, a DR-UT-MPC control
-  // step took about half the time but its solves ended above the
-  // acceptance more often and its closed-loop cost doubled
-  // (docs/performance.md), so it is on by default.
+  // step took about half the time on a benchmark segment, but in closed
+  // loop its solves ended above the acceptance more often and its cost
+  // rose 2.3 times (docs/performance.md), so it is on by default.
   bool ceres_line_search = true;
   double penalty_weight = 1e4;       // ceres_penalty: rho in rho/2 max(0,c)^2
   double al_initial_penalty = 10.0;  // ceres_al: rho of a cold start
