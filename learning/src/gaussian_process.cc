@@ -357,7 +357,6 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
         return false;
       }
     }
-    internal::MirrorLower(block.factor.data(), capacity_, n);
     if (jitter > 0.0) {
       report->warnings.push_back("jitter " + Num(jitter) +
                                  " added to the kernel diagonal of output " +
@@ -377,7 +376,7 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
     }
     block.log_det = 2.0 * kl.diagonal().array().log().sum();
     block.inv_diag = Vector::Zero(capacity_);
-    block.inv_diag.head(n) = kl.diagonal().cwiseInverse();
+    internal::PrepareForSolves(&block.factor, n, &block.inv_diag);
     for (int c = 0; c < q; ++c) {
       const int o = block.outputs[c];
       const double fit = t_.col(o).head(n).dot(block.alpha.col(c).head(n));
@@ -503,8 +502,7 @@ bool GaussianProcess::Slide(const double* x, const double* y,
       l.transpose().solveInPlace(block.alpha.col(c).head(n));
     }
     block.log_det = 2.0 * block.factor.diagonal().head(n).array().log().sum();
-    block.inv_diag.head(n) = block.factor.diagonal().head(n).cwiseInverse();
-    internal::MirrorLower(block.factor.data(), capacity_, n);
+    internal::PrepareForSolves(&block.factor, n, &block.inv_diag);
     for (size_t c = 0; c < block.outputs.size(); ++c) {
       const int o = block.outputs[c];
       report->log_marginal_likelihood[o] =

@@ -181,10 +181,10 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   points_.topRows(m) = pu;
   lu_ = lu;
   lb_ = lb;
-  lu_inv_diag_ = lu_.diagonal().cwiseInverse();
-  lb_inv_diag_ = lb_.diagonal().cwiseInverse();
-  internal::MirrorLower(lu_.data(), lu_.rows(), m);
-  internal::MirrorLower(lb_.data(), lb_.rows(), m);
+  lu_inv_diag_.resize(m);
+  lb_inv_diag_.resize(m);
+  internal::PrepareForSolves(&lu_, m, &lu_inv_diag_);
+  internal::PrepareForSolves(&lb_, m, &lb_inv_diag_);
   alpha_ = alpha;
   elbo_ = elbo;
   report->total_log_marginal_likelihood = elbo;

@@ -10,7 +10,7 @@
 // because a division on a solve's dependency chain costs about three
 // multiplications.
 //
-//   internal::MirrorLower(factor.data(), factor.rows(), n);  // once per fit
+//   internal::PrepareForSolves(&factor, n, &inv_diag);  // after each change
 //   internal::SolveLower(factor.data(), factor.rows(), n, inv_diag, v);
 //   internal::SolveUpper(factor.data(), factor.rows(), n, inv_diag,
 //                        v);  // v = (L L^T)^-1 b
@@ -27,6 +27,11 @@ namespace internal {
 // a(c, r) = a(r, c) for r > c: the strict upper triangle becomes the
 // transpose of the strict lower one.
 void MirrorLower(double* a, Eigen::Index ld, int n);
+// What the solves need of a freshly changed lower factor (its top-left n x
+// n block): the mirror and inv_diag->head(n) = 1 / diagonal
+// (inv_diag->size() >= n).
+void PrepareForSolves(Eigen::MatrixXd* factor, int n,
+                      Eigen::VectorXd* inv_diag);
 // L x = b with L the lower triangle of `l`; inv_diag[i] = 1 / l(i, i).
 // x holds b on entry.
 void SolveLower(const double* l, Eigen::Index ld, int n, const double* inv_diag,

@@ -37,6 +37,12 @@ void MirrorLower(double* a, Eigen::Index ld, int n) {
   }
 }
 
+void PrepareForSolves(Eigen::MatrixXd* factor, int n,
+                      Eigen::VectorXd* inv_diag) {
+  inv_diag->head(n) = factor->diagonal().head(n).cwiseInverse();
+  MirrorLower(factor->data(), factor->rows(), n);
+}
+
 // Column j starts at l + j * ld. Per block of four columns: the 4 x 4
 // diagonal block, then the entries below lose the four solved unknowns at
 // once (each loaded and stored once per block).
