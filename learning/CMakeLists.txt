@@ -1,5 +1,6 @@
 riskmpc_add_module(learning
   SOURCES
+    src/batch_predict.cc
     src/feature_map.cc
     src/featured_gp.cc
     src/gaussian_process.cc

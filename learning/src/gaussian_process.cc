@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "batch_internal.h"
 #include "rbf_internal.h"
 #include "triangular_internal.h"
 
@@ -645,26 +646,32 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
     }
     return true;
   }
-  // Chunks of kLanes inputs, one input per vector lane (four packets of
-  // four): the kernel rows, the mean and the forward substitution
-  // L v = k* then run on four packets at once, each row of L a scalar
-  // broadcast. Eigen's blocked triangular solve with 13 right-hand sides
-  // spent half its time packing operands (with this kernel's exponential
-  // too, a batch of 13 takes 2.9 instead of 5.0 us).
-  using internal::Double4;
-  using internal::Four;
-  constexpr int kLanes = 16, kPackets = kLanes / 4;
+  // Chunks of kBatchLanes inputs, one per vector lane (batch_internal.h).
+  constexpr int kLanes = internal::kBatchLanes;
+  const internal::BatchIsa isa = internal::BestBatchIsa();
   internal::Scratch scratch(kLanes * (n + d), 1);
   double* kr = scratch.vec(0);   // n x kLanes: k*, then v
   double* qz = kr + kLanes * n;  // d x kLanes: scaled inputs
+  std::vector<double> mean_sum(mean ? kLanes * output_dim_ : 0);
+  double sum_sq[kLanes];
+  const double noise_factor =
+      options_.variance == GpVariance::kWithNoise ? 1.0 : 0.0;
   for (const Block& block : blocks_) {
-    const double sf2 = block.hyper.signal_variance;
     const int num_out = static_cast<int>(block.outputs.size());
-    const double* factor = block.factor.data();
-    const Eigen::Index ld = block.factor.rows();
-    const double* points = block.points.data();
-    const Eigen::Index pld = block.points.rows();
-    const double* inv_diag = block.inv_diag.data();
+    internal::BatchChunkArgs args;
+    args.n = n;
+    args.d = d;
+    args.sf2 = block.hyper.signal_variance;
+    args.points = block.points.data();
+    args.pld = block.points.rows();
+    args.factor = block.factor.data();
+    args.ld = block.factor.rows();
+    args.inv_diag = block.inv_diag.data();
+    args.alpha = block.alpha.data();
+    args.ald = block.alpha.rows();
+    args.num_alpha = mean ? num_out : 0;
+    args.variance = variance != nullptr;
+    const double noise = noise_factor * block.hyper.noise_variance;
     for (int start = 0; start < b; start += kLanes) {
       const int len = std::min(kLanes, b - start);
       // Unused lanes repeat the first input: finite, and discarded.
@@ -675,76 +682,20 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
               (X(start + (c < len ? c : 0), j) - x_mean_(j)) * scale;
         }
       }
-      for (int i = 0; i < n; ++i) {
-        double* row = kr + i * kLanes;
-        Double4 r2[kPackets] = {};
-        for (int j = 0; j < d; ++j) {
-          const double pij = points[j * pld + i];
-          for (int p = 0; p < kPackets; ++p) {
-            const Double4 diff = Four(qz + j * kLanes + 4 * p) - pij;
-            r2[p] += diff * diff;
-          }
-        }
-        for (int p = 0; p < kPackets; ++p) {
-          r2[p] *= -0.5;
-          internal::ExpKernelRange(r2[p]);
-          Four(row + 4 * p) = sf2 * r2[p];
-        }
-      }
-      if (mean) {
-        for (int a = 0; a < num_out; ++a) {
-          const int o = block.outputs[a];
-          const double* alpha = block.alpha.col(a).data();
-          Double4 acc[kPackets] = {};
-          for (int i = 0; i < n; ++i) {
-            for (int p = 0; p < kPackets; ++p) {
-              acc[p] += alpha[i] * Four(kr + i * kLanes + 4 * p);
-            }
-          }
-          for (int c = 0; c < len; ++c) {
+      internal::PredictChunk(args, qz, kr, mean_sum.data(), sum_sq, isa);
+      for (int a = 0; a < num_out; ++a) {
+        const int o = block.outputs[a];
+        const double s2 = y_scale_(o) * y_scale_(o);
+        for (int c = 0; c < len; ++c) {
+          if (mean) {
             (*mean)(start + c, o) =
-                y_mean_(o) + y_scale_(o) * acc[c / 4][c % 4];
+                y_mean_(o) + y_scale_(o) * mean_sum[a * kLanes + c];
           }
-        }
-      }
-      if (!variance) continue;
-      // v_i = (k_i - sum_{j<i} L_ij v_j) / L_ii, with two partial sums per
-      // packet (eight independent chains keep both FMA units busy).
-      Double4 ss[kPackets] = {};
-      for (int i = 0; i < n; ++i) {
-        const double* row = factor + i * ld;  // L_ij = row[j] (mirrored)
-        Double4 even[kPackets], odd[kPackets] = {};
-        for (int p = 0; p < kPackets; ++p)
-          even[p] = Four(kr + i * kLanes + 4 * p);
-        int j = 0;
-        for (; j + 1 < i; j += 2) {
-          const double l0 = row[j], l1 = row[j + 1];
-          for (int p = 0; p < kPackets; ++p) {
-            even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
-            odd[p] -= l1 * Four(kr + (j + 1) * kLanes + 4 * p);
+          if (variance) {
+            // max(0, .): round-off at the data.
+            (*variance)(start + c, o) =
+                (std::max(args.sf2 - sum_sq[c], 0.0) + noise) * s2;
           }
-        }
-        if (j < i) {
-          const double l0 = row[j];
-          for (int p = 0; p < kPackets; ++p) {
-            even[p] -= l0 * Four(kr + j * kLanes + 4 * p);
-          }
-        }
-        for (int p = 0; p < kPackets; ++p) {
-          const Double4 v = (even[p] + odd[p]) * inv_diag[i];
-          Four(kr + i * kLanes + 4 * p) = v;
-          ss[p] += v * v;
-        }
-      }
-      const double noise = options_.variance == GpVariance::kWithNoise
-                               ? block.hyper.noise_variance
-                               : 0.0;
-      for (int c = 0; c < len; ++c) {
-        // max(0, .): round-off at the data.
-        const double var = std::max(sf2 - ss[c / 4][c % 4], 0.0) + noise;
-        for (int a = 0; a < num_out; ++a) {
-          const int o = block.outputs[a];
-          (*variance)(start + c, o) = var * (y_scale_(o) * y_scale_(o));
         }
       }
     }

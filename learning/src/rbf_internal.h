@@ -63,36 +63,40 @@ inline UnalignedDouble4& Four(double* p) {
 // n ln2_hi is exact for |n| < 2^11), e^r by its Taylor polynomial of degree
 // 13 (truncation below 5e-18 for |r| <= ln2 / 2), times 2^n. By reference,
 // not by value: a vector argument's ABI differs with and without AVX.
-inline void ExpKernelRange(Double4& v) {
-  Double4 x = v;
+// V is a vector of doubles (Double4, or eight lanes where the caller is
+// compiled for AVX-512) and B the unsigned vector of the same size. Always
+// inlined, so that it is compiled for the caller's instruction set.
+template <typename V, typename B>
+inline __attribute__((always_inline)) void ExpKernelRangeOf(V& v) {
+  V x = v;
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
   constexpr double kLn2Hi = 6.93147180369123816490e-01;
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kLowest = -0.5 * kFarSquared;
-  const Bits4 keep = (Bits4)(x >= kLowest);  // all ones where x is in range
+  const B keep = (B)(x >= kLowest);  // all ones where x is in range
   x = x >= kLowest ? x : kLowest;
   // kd holds n in its low mantissa bits: adding 1.5 * 2^52 rounds to an
   // integer.
-  const Double4 kd = x * kLog2e + kShift;
-  const Double4 n = kd - kShift;
-  Double4 r = x - n * kLn2Hi;
+  const V kd = x * kLog2e + kShift;
+  const V n = kd - kShift;
+  V r = x - n * kLn2Hi;
   r = r - n * kLn2Lo;
   // 1/k! for k = 13 down to 2.
   constexpr double c[] = {
       1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
       1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
       1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5};
-  Double4 p = r * c[0] + c[1];
+  V p = r * c[0] + c[1];
   for (int k = 2; k < 12; ++k) p = p * r + c[k];
   p = p * r + 1.0;
   p = p * r + 1.0;
   // 2^n from the exponent field: the low 12 bits of kd's mantissa are those
   // of n, and n + 1023 is in [157, 1023].
-  const Bits4 scale =
-      ((Bits4)kd << 52) + (Bits4{} + (std::uint64_t{1023} << 52));
-  v = (Double4)((Bits4)(p * (Double4)scale) & keep);
+  const B scale = ((B)kd << 52) + (B{} + (std::uint64_t{1023} << 52));
+  v = (V)((B)(p * (V)scale) & keep);
 }
+inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
 
 // Rows of storage for n points such that the kernel's last block of four
 // reads inside it (see RbfVector).

@@ -1,6 +1,7 @@
 riskmpc_add_test(learning learning_test
   SOURCES
     allocation_test.cc
+    batch_predict_test.cc
     gaussian_process_test.cc
     kernel_exp_test.cc
     models_test.cc
