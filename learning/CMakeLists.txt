@@ -9,6 +9,7 @@ riskmpc_add_module(learning
     src/gp_transition_model.cc
     src/hyperparameter_fit.cc
     src/mean_variance_model.cc
+    src/rbf_wide.cc
     src/sparse_gp.cc
     src/triangular_solve.cc
   DEPS riskmpc::core)

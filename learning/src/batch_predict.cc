@@ -3,22 +3,9 @@
 #include "batch_internal.h"
 #include "rbf_internal.h"
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define RISKMPC_BATCH_AVX512 1
-#else
-#define RISKMPC_BATCH_AVX512 0
-#endif
-
 namespace riskmpc {
 namespace internal {
 namespace {
-
-#define RISKMPC_INLINE inline __attribute__((always_inline))
-
-typedef double Double8 __attribute__((vector_size(64)));
-typedef std::uint64_t Bits8 __attribute__((vector_size(64)));
-typedef double UnalignedDouble8
-    __attribute__((vector_size(64), aligned(8), may_alias));
 
 // W doubles: V in registers, B its bits; At(p) the W doubles from p, at
 // any double's address. (Not template arguments: those would lose the
@@ -65,7 +52,7 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
       const double pij = a.points[j * a.pld + i0 + r];
       for (int p = 0; p < kPackets; ++p) {
         const V diff = q[p] - pij;
-        r2[r][p] += diff * diff;
+        AddSquare(diff, &r2[r][p]);
       }
     }
   }
@@ -153,10 +140,10 @@ void PredictChunkFour(const BatchChunkArgs& a, const double* qz, double* kr,
   PredictChunkOf<4>(a, qz, kr, mean_sum, sum_sq);
 }
 
-#if RISKMPC_BATCH_AVX512
-__attribute__((target("avx512f,avx2,fma"))) void PredictChunkEight(
-    const BatchChunkArgs& a, const double* qz, double* kr, double* mean_sum,
-    double* sum_sq) {
+#if RISKMPC_HAVE_AVX512_TARGET
+RISKMPC_AVX512_TARGET void PredictChunkEight(const BatchChunkArgs& a,
+                                             const double* qz, double* kr,
+                                             double* mean_sum, double* sum_sq) {
   PredictChunkOf<8>(a, qz, kr, mean_sum, sum_sq);
 }
 #endif
@@ -165,12 +152,7 @@ __attribute__((target("avx512f,avx2,fma"))) void PredictChunkEight(
 
 bool BatchIsaAvailable(BatchIsa isa) {
   if (isa == BatchIsa::kFourLanes) return true;
-#if RISKMPC_BATCH_AVX512
-  static const bool avx512 = __builtin_cpu_supports("avx512f");
-  return avx512;
-#else
-  return false;
-#endif
+  return Avx512Available();
 }
 
 BatchIsa BestBatchIsa() {
@@ -180,7 +162,7 @@ BatchIsa BestBatchIsa() {
 
 void PredictChunk(const BatchChunkArgs& args, const double* qz, double* kr,
                   double* mean_sum, double* sum_sq, BatchIsa isa) {
-#if RISKMPC_BATCH_AVX512
+#if RISKMPC_HAVE_AVX512_TARGET
   if (isa == BatchIsa::kEightLanes) {
     PredictChunkEight(args, qz, kr, mean_sum, sum_sq);
     return;

@@ -339,7 +339,7 @@ bool GaussianProcess::Factor(const std::vector<GpHyperparameters>& hyper,
       double q[kMaxInputDim];
       for (int c = 0; c < n; ++c) {
         for (int j = 0; j < d; ++j) q[j] = block.points(c, j);
-        internal::RbfVector(q, block.points, n, sf2, &kl(0, c));
+        internal::RbfVectorWide(q, block.points, n, sf2, &kl(0, c));
         kl(c, c) = mean_diag + jitter;
       }
       Eigen::LLT<Eigen::Ref<Matrix>> llt(kl);
@@ -468,7 +468,8 @@ bool GaussianProcess::Slide(const double* x, const double* y,
     }
     internal::Scratch scratch(n, 1);
     double* kv = scratch.vec(0);
-    internal::RbfVector(q, block.points, n, block.hyper.signal_variance, kv);
+    internal::RbfVectorWide(q, block.points, n, block.hyper.signal_variance,
+                            kv);
     Eigen::Map<Vector> c(kv, n);
     block.factor.topLeftCorner(n, n)
         .triangularView<Eigen::Lower>()
@@ -570,7 +571,7 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
   for (const Block& block : blocks_) {
     for (int j = 0; j < d; ++j) q[j] = z[j] * block.inv_lengthscales(j);
     const double sf2 = block.hyper.signal_variance;
-    internal::RbfVector(q, block.points, n, sf2, k);
+    internal::RbfVectorWide(q, block.points, n, sf2, k);
     Eigen::Map<const Vector> kv(k, n);
     const int num_out = static_cast<int>(block.outputs.size());
     for (int a = 0; a < num_out; ++a) {

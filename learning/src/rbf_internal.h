@@ -51,6 +51,40 @@ inline UnalignedDouble4& Four(double* p) {
   return *reinterpret_cast<UnalignedDouble4*>(p);
 }
 
+// Functions with target("avx512f") variants: GCC or Clang on x86-64.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define RISKMPC_HAVE_AVX512_TARGET 1
+#define RISKMPC_AVX512_TARGET __attribute__((target("avx512f,avx2,fma")))
+#else
+#define RISKMPC_HAVE_AVX512_TARGET 0
+#define RISKMPC_AVX512_TARGET
+#endif
+// Forced inlining, so that a helper is compiled for its caller's target.
+#define RISKMPC_INLINE inline __attribute__((always_inline))
+
+// The squares of a kernel distance, rounded before they are summed: the
+// empty asm hides the product, so the compiler cannot fuse it into the sum.
+// Whether GCC fuses depends on the vector width and the tuning (for Zen it
+// keeps four-lane reduction chains unfused, but not eight-lane ones), and
+// every kernel path (four or eight lanes, batch or not) must give the same
+// values.
+template <typename V>
+RISKMPC_INLINE void AddSquare(const V& v, V* sum) {
+  V sq = v * v;
+  asm("" : "+v"(sq));
+  *sum += sq;
+}
+
+// Eight doubles, for functions compiled for AVX-512 (see Avx512Available).
+typedef double Double8 __attribute__((vector_size(64)));
+typedef std::uint64_t Bits8 __attribute__((vector_size(64)));
+typedef double UnalignedDouble8
+    __attribute__((vector_size(64), aligned(8), may_alias));
+
+// Whether the running CPU has AVX-512F and this build can use it (GCC or
+// Clang on x86-64): the kernels with eight-lane variants check it once.
+bool Avx512Available();
+
 // v_a <- exp(v_a), a = 0..3, for v_a in [-kFarSquared / 2, 0] within 2 ulp of
 // the exact value, and exactly 0 below that range (the kernel's far cutoff:
 // there the kernel is below 3e-261 sf2, and the exact value would soon be
@@ -123,7 +157,7 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     Double4 r2 = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < d; ++j) {
       const Double4 v = Four(p + j * ld + i) - q[j];
-      r2 += v * v;
+      AddSquare(v, &r2);
     }
     r2 *= -0.5;
     ExpKernelRange(r2);
@@ -139,13 +173,18 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     for (int j = 0; j < d; ++j) {
       Double4 v = {0.0, 0.0, 0.0, 0.0};
       for (int a = 0; a < tail; ++a) v[a] = p[j * ld + blocked + a] - q[j];
-      r2 += v * v;
+      AddSquare(v, &r2);
     }
     r2 *= -0.5;
     ExpKernelRange(r2);
     for (int a = 0; a < tail; ++a) k[blocked + a] = sf2 * r2[a];
   }
 }
+
+// RbfVector, eight points at a time where Avx512Available(): the same
+// operations lane by lane, so the same values.
+void RbfVectorWide(const double* q, const Matrix& points, int n, double sf2,
+                   double* k);
 
 // With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.
 // One pass over the points per eight dimensions, the sums in registers.

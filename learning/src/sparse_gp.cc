@@ -125,11 +125,11 @@ bool SparseGp::Fit(const Matrix& X, const Matrix& Y,
   Vector q(d);
   for (int b = 0; b < m; ++b) {
     q = pu.row(b).transpose();
-    internal::RbfVector(q.data(), pu, m, sf2, kuu.col(b).data());
+    internal::RbfVectorWide(q.data(), pu, m, sf2, kuu.col(b).data());
   }
   for (int i = 0; i < n; ++i) {
     q = pf.row(i).transpose();
-    internal::RbfVector(q.data(), pu, m, sf2, kuf.col(i).data());
+    internal::RbfVectorWide(q.data(), pu, m, sf2, kuf.col(i).data());
   }
   kuu.diagonal().array() += options_.jitter * sf2;
   Eigen::LLT<Matrix> llt_u(kuu);
@@ -212,7 +212,7 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
   double* a = scratch.vec(1);
   double* c = scratch.vec(2);
   const double sf2 = hyper_.signal_variance;
-  internal::RbfVector(q, points_, m, sf2, k);
+  internal::RbfVectorWide(q, points_, m, sf2, k);
   Eigen::Map<const Vector> kv(k, m);
   for (int o = 0; o < output_dim_; ++o) {
     const double* al = alpha_.col(o).data();
