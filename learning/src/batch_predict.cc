@@ -7,32 +7,6 @@ namespace riskmpc {
 namespace internal {
 namespace {
 
-// W doubles: V in registers, B its bits; At(p) the W doubles from p, at
-// any double's address. (Not template arguments: those would lose the
-// unaligned attribute.)
-template <int W>
-struct Lanes;
-template <>
-struct Lanes<4> {
-  typedef Double4 V;
-  typedef Bits4 B;
-  static RISKMPC_INLINE const UnalignedDouble4& At(const double* p) {
-    return Four(p);
-  }
-  static RISKMPC_INLINE UnalignedDouble4& At(double* p) { return Four(p); }
-};
-template <>
-struct Lanes<8> {
-  typedef Double8 V;
-  typedef Bits8 B;
-  static RISKMPC_INLINE const UnalignedDouble8& At(const double* p) {
-    return *reinterpret_cast<const UnalignedDouble8*>(p);
-  }
-  static RISKMPC_INLINE UnalignedDouble8& At(double* p) {
-    return *reinterpret_cast<UnalignedDouble8*>(p);
-  }
-};
-
 // Kernel rows i0 .. i0 + R - 1: their R x kPackets exponentials are
 // independent, so they overlap in the pipeline (one row's thirteen-step
 // polynomial alone would leave the FMA units idle).
@@ -57,9 +31,18 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
     }
   }
   for (int r = 0; r < R; ++r) {
+    for (int p = 0; p < kPackets; ++p) r2[r][p] *= -0.5;
+  }
+  // Four interleaved exponentials at a time (eight would spill registers).
+  V* flat = &r2[0][0];
+  constexpr int kCount = R * kPackets;
+  constexpr int kGroup = kCount < 4 ? kCount : 4;
+  static_assert(kCount % kGroup == 0, "whole groups");
+  for (int e = 0; e < kCount; e += kGroup) {
+    ExpKernelRangeMany<V, B, kGroup>(flat + e);
+  }
+  for (int r = 0; r < R; ++r) {
     for (int p = 0; p < kPackets; ++p) {
-      r2[r][p] *= -0.5;
-      ExpKernelRangeOf<V, B>(r2[r][p]);
       Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = a.sf2 * r2[r][p];
     }
   }

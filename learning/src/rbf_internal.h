@@ -81,6 +81,32 @@ typedef std::uint64_t Bits8 __attribute__((vector_size(64)));
 typedef double UnalignedDouble8
     __attribute__((vector_size(64), aligned(8), may_alias));
 
+// W doubles: V in registers, B its bits; At(p) the W doubles from p, at
+// any double's address. (Not template arguments: those would lose the
+// unaligned attribute.)
+template <int W>
+struct Lanes;
+template <>
+struct Lanes<4> {
+  typedef Double4 V;
+  typedef Bits4 B;
+  static RISKMPC_INLINE const UnalignedDouble4& At(const double* p) {
+    return Four(p);
+  }
+  static RISKMPC_INLINE UnalignedDouble4& At(double* p) { return Four(p); }
+};
+template <>
+struct Lanes<8> {
+  typedef Double8 V;
+  typedef Bits8 B;
+  static RISKMPC_INLINE const UnalignedDouble8& At(const double* p) {
+    return *reinterpret_cast<const UnalignedDouble8*>(p);
+  }
+  static RISKMPC_INLINE UnalignedDouble8& At(double* p) {
+    return *reinterpret_cast<UnalignedDouble8*>(p);
+  }
+};
+
 // Whether the running CPU has AVX-512F and this build can use it (GCC or
 // Clang on x86-64): the kernels with eight-lane variants check it once.
 bool Avx512Available();
@@ -132,9 +158,75 @@ inline __attribute__((always_inline)) void ExpKernelRangeOf(V& v) {
 }
 inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
 
+// ExpKernelRangeOf on P vectors at once, each step applied to all of them:
+// the same operations lane by lane (so the same values), but the P
+// polynomial chains are interleaved in the instruction stream. One chain
+// after the other, the out-of-order window filled with the waiting steps of
+// one or two chains, and the FMA units idled.
+template <typename V, typename B, int P>
+RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
+  constexpr double kLog2e = 1.4426950408889634;
+  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kLowest = -0.5 * kFarSquared;
+  constexpr double c[] = {
+      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
+      1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
+      1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5};
+  B keep[P];
+  V kd[P], r[P], p[P];
+#pragma GCC unroll 16
+  for (int a = 0; a < P; ++a) {
+    V x = v[a];
+    keep[a] = (B)(x >= kLowest);
+    x = x >= kLowest ? x : kLowest;
+    kd[a] = x * kLog2e + kShift;
+    const V n = kd[a] - kShift;
+    r[a] = x - n * kLn2Hi;
+    r[a] = r[a] - n * kLn2Lo;
+    p[a] = r[a] * c[0] + c[1];
+  }
+#pragma GCC unroll 16
+  for (int k = 2; k < 12; ++k) {
+#pragma GCC unroll 16
+    for (int a = 0; a < P; ++a) p[a] = p[a] * r[a] + c[k];
+  }
+#pragma GCC unroll 16
+  for (int a = 0; a < P; ++a) {
+    p[a] = p[a] * r[a] + 1.0;
+    p[a] = p[a] * r[a] + 1.0;
+    const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
+    v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
+  }
+}
+
 // Rows of storage for n points such that the kernel's last block of four
 // reads inside it (see RbfVector).
 inline int PaddedRows(int n) { return (n + 3) & ~3; }
+
+// k_i for the P * W points from row i (all of them rows of the storage p,
+// leading dimension ld): the distances of P packets of W points, then
+// their exponentials interleaved.
+template <int W, int P>
+RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
+                               Eigen::Index ld, int d, int i, double sf2,
+                               double* k) {
+  typedef typename Lanes<W>::V V;
+  V r2[P] = {};
+  for (int j = 0; j < d; ++j) {
+#pragma GCC unroll 8
+    for (int a = 0; a < P; ++a) {
+      const V v = Lanes<W>::At(p + j * ld + i + W * a) - q[j];
+      AddSquare(v, &r2[a]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) r2[a] *= -0.5;
+  ExpKernelRangeMany<V, typename Lanes<W>::B, P>(r2);
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
+}
 
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. Four points at a
@@ -153,7 +245,9 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
   const int blocked = n & ~3;
   const int tail = n - blocked;
   const int packets = tail > 0 && ld >= blocked + 4 ? blocked + 4 : blocked;
-  for (int i = 0; i < packets; i += 4) {
+  int i = 0;
+  for (; i + 16 <= blocked; i += 16) RbfPackets<4, 4>(q, p, ld, d, i, sf2, k);
+  for (; i < packets; i += 4) {
     Double4 r2 = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < d; ++j) {
       const Double4 v = Four(p + j * ld + i) - q[j];

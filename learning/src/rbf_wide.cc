@@ -30,20 +30,13 @@ RISKMPC_AVX512_TARGET void RbfVectorEight(const double* q, const Matrix& points,
   const double* p = points.data();
   const Eigen::Index ld = points.rows();
   const int eights = n & ~7;
-  for (int i = 0; i < eights; i += 8) {
-    Double8 r2 = {};
-    for (int j = 0; j < d; ++j) {
-      const Double8 v = Eight(p + j * ld + i) - q[j];
-      AddSquare(v, &r2);
-    }
-    r2 *= -0.5;
-    ExpKernelRangeOf<Double8, Bits8>(r2);
-    Eight(k + i) = r2 * sf2;
-  }
+  int i = 0;
+  for (; i + 16 <= eights; i += 16) RbfPackets<8, 2>(q, p, ld, d, i, sf2, k);
+  for (; i < eights; i += 8) RbfPackets<8, 1>(q, p, ld, d, i, sf2, k);
   const int blocked = n & ~3;
   const int tail = n - blocked;
   const int packets = tail > 0 && ld >= blocked + 4 ? blocked + 4 : blocked;
-  for (int i = eights; i < packets; i += 4) {
+  for (; i < packets; i += 4) {
     Double4 r2 = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < d; ++j) {
       const Double4 v = Four(p + j * ld + i) - q[j];
