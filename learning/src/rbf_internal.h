@@ -191,6 +191,10 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   for (int k = 2; k < 12; ++k) {
 #pragma GCC unroll 16
     for (int a = 0; a < P; ++a) p[a] = p[a] * r[a] + c[k];
+      // Volatile empty asms keep their order: without them GCC emits the
+      // chains one after the other again.
+#pragma GCC unroll 16
+    for (int a = 0; a < P; ++a) asm volatile("" : "+v"(p[a]));
   }
 #pragma GCC unroll 16
   for (int a = 0; a < P; ++a) {
