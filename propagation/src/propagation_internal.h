@@ -8,6 +8,9 @@
 #include <ceres/jet.h>
 
 #include <Eigen/Core>
+#if defined(__FMA__)
+#include <immintrin.h>
+#endif
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -237,6 +240,66 @@ bool PropagateMoments(const Stage& stage, const Loss& loss,
                       const Eigen::MatrixX2d& controls, bool with_sensitivities,
                       Propagation* out, std::string* error);
 
+// dst[c] = sum_q g[q] rows[q][c] for c < used, the terms in the order of q
+// (zero g[q] skipped) as multiply-adds from zero, fused where the target
+// has FMA. Four vectors of columns stay in registers over all q; written
+// as dst[c] += ... per q, every term was a load, a multiply-add and a
+// store, and the stores were the hot spot of the horizon's chain rule.
+// The fusion is explicit because GCC's tuning for Zen leaves register
+// accumulation chains unfused, and the sensitivities must not depend on
+// where their sums live.
+inline void ChainRows(const double* g, const double* const* rows, int num_rows,
+                      int used, double* dst) {
+  typedef double V4 __attribute__((vector_size(32)));
+  typedef double U4 __attribute__((vector_size(32), aligned(8), may_alias));
+  auto fma4 = [](double a, const V4& b, V4 acc) -> V4 {
+#if defined(__FMA__)
+    return (V4)_mm256_fmadd_pd(_mm256_set1_pd(a), (__m256d)b, (__m256d)acc);
+#else
+    return acc + a * b;
+#endif
+  };
+  int c = 0;
+  for (; c + 16 <= used; c += 16) {
+    V4 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+    for (int q = 0; q < num_rows; ++q) {
+      const double gq = g[q];
+      if (gq == 0.0) continue;
+      const double* src = rows[q] + c;
+      a0 = fma4(gq, *reinterpret_cast<const U4*>(src), a0);
+      a1 = fma4(gq, *reinterpret_cast<const U4*>(src + 4), a1);
+      a2 = fma4(gq, *reinterpret_cast<const U4*>(src + 8), a2);
+      a3 = fma4(gq, *reinterpret_cast<const U4*>(src + 12), a3);
+    }
+    *reinterpret_cast<U4*>(dst + c) = a0;
+    *reinterpret_cast<U4*>(dst + c + 4) = a1;
+    *reinterpret_cast<U4*>(dst + c + 8) = a2;
+    *reinterpret_cast<U4*>(dst + c + 12) = a3;
+  }
+  for (; c + 4 <= used; c += 4) {
+    V4 a0 = {};
+    for (int q = 0; q < num_rows; ++q) {
+      const double gq = g[q];
+      if (gq == 0.0) continue;
+      a0 = fma4(gq, *reinterpret_cast<const U4*>(rows[q] + c), a0);
+    }
+    *reinterpret_cast<U4*>(dst + c) = a0;
+  }
+  for (; c < used; ++c) {
+    double a = 0.0;
+    for (int q = 0; q < num_rows; ++q) {
+      const double gq = g[q];
+      if (gq == 0.0) continue;
+#if defined(__FMA__)
+      a = std::fma(gq, rows[q][c], a);
+#else
+      a += gq * rows[q][c];
+#endif
+    }
+    dst[c] = a;
+  }
+}
+
 // Row r of dS_k/dU (S the moment state) inside a stage's Jacobians.
 inline const double* MomentRow(const StagePrediction& st, int r) {
   if (r < kStateDim) return st.mean_jacobian.row(r).data();
@@ -305,14 +368,9 @@ bool PropagateMoments(const Stage& stage, const Loss& loss,
                                           .row(kVechCol[r - kStateDim] * 4 +
                                                kVechRow[r - kStateDim])
                                           .data();
-        for (int c = 0; c < nu; ++c) dst[c] = 0.0;
         const auto& g = nj[r].v;
-        for (int q = 0; q < kMomentDim; ++q) {
-          const double gq = g[q];
-          if (gq == 0.0) continue;
-          const double* src = rows[q];
-          for (int c = 0; c < used; ++c) dst[c] += gq * src[c];
-        }
+        ChainRows(g.data(), rows, kMomentDim, used, dst);
+        for (int c = used + 2; c < nu; ++c) dst[c] = 0.0;
         dst[used] = g[kMomentDim];
         dst[used + 1] = g[kMomentDim + 1];
       }
@@ -370,12 +428,8 @@ bool PropagateMoments(const Stage& stage, const Loss& loss,
         for (int i = 0; i < ns; ++i) {
           ls.values[i] = vj[i].a;
           double* dst = lj.row(i).data();
-          for (int c = 0; c < nu; ++c) dst[c] = 0.0;
-          for (int q = 0; q < kMomentDim; ++q) {
-            const double gq = vj[i].v[q];
-            if (gq == 0.0) continue;
-            for (int c = 0; c < used; ++c) dst[c] += gq * rows[q][c];
-          }
+          ChainRows(vj[i].v.data(), rows, kMomentDim, used, dst);
+          for (int c = used; c < nu; ++c) dst[c] = 0.0;
         }
       }
       if (!ls.values.allFinite()) {
