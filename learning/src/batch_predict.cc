@@ -39,7 +39,8 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
   constexpr int kGroup = kCount < 4 ? kCount : 4;
   static_assert(kCount % kGroup == 0, "whole groups");
   for (int e = 0; e < kCount; e += kGroup) {
-    ExpKernelRangeMany<V, B, kGroup>(flat + e);
+    ExpKernelRangeMany<V, B, kGroup, W == 8 || kFourLanesInOneRegister>(flat +
+                                                                        e);
   }
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < kPackets; ++p) {

@@ -63,17 +63,29 @@ inline UnalignedDouble4& Four(double* p) {
 #define RISKMPC_INLINE inline __attribute__((always_inline))
 
 // The squares of a kernel distance, rounded before they are summed: the
-// empty asm hides the product, so the compiler cannot fuse it into the sum.
-// Whether GCC fuses depends on the vector width and the tuning (for Zen it
-// keeps four-lane reduction chains unfused, but not eight-lane ones), and
-// every kernel path (four or eight lanes, batch or not) must give the same
+// barrier keeps the compiler from fusing the product into the sum. Whether
+// GCC fuses depends on the vector width and the tuning (for Zen it keeps
+// four-lane reduction chains unfused, but not eight-lane ones), and every
+// kernel path (four or eight lanes, batch or not) must give the same
 // values.
 template <typename V>
 RISKMPC_INLINE void AddSquare(const V& v, V* sum) {
-  V sq = v * v;
-  asm("" : "+v"(sq));
-  *sum += sq;
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_assoc_barrier)
+  *sum += __builtin_assoc_barrier(v * v);
+  return;
+#endif
+#endif
+  *sum += v * v;
 }
+
+// Whether a Double4 fits one register of this translation unit's target
+// (an empty asm can then pin it without a trip through memory).
+#if defined(__AVX__)
+constexpr bool kFourLanesInOneRegister = true;
+#else
+constexpr bool kFourLanesInOneRegister = false;
+#endif
 
 // Eight doubles, for functions compiled for AVX-512 (see Avx512Available).
 typedef double Double8 __attribute__((vector_size(64)));
@@ -163,7 +175,9 @@ inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
 // polynomial chains are interleaved in the instruction stream. One chain
 // after the other, the out-of-order window filled with the waiting steps of
 // one or two chains, and the FMA units idled.
-template <typename V, typename B, int P>
+// kKeepOrder: V fits one register (Double8 in an AVX-512 function, Double4
+// where kFourLanesInOneRegister).
+template <typename V, typename B, int P, bool kKeepOrder>
 RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
@@ -191,10 +205,12 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   for (int k = 2; k < 12; ++k) {
 #pragma GCC unroll 16
     for (int a = 0; a < P; ++a) p[a] = p[a] * r[a] + c[k];
-      // Volatile empty asms keep their order: without them GCC emits the
-      // chains one after the other again.
+    // Volatile empty asms keep their order: without them GCC emits the
+    // chains one after the other again.
+    if (kKeepOrder) {
 #pragma GCC unroll 16
-    for (int a = 0; a < P; ++a) asm volatile("" : "+v"(p[a]));
+      for (int a = 0; a < P; ++a) asm volatile("" : "+v"(p[a]));
+    }
   }
 #pragma GCC unroll 16
   for (int a = 0; a < P; ++a) {
@@ -227,7 +243,8 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   }
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) r2[a] *= -0.5;
-  ExpKernelRangeMany<V, typename Lanes<W>::B, P>(r2);
+  ExpKernelRangeMany<V, typename Lanes<W>::B, P,
+                     W == 8 || kFourLanesInOneRegister>(r2);
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
 }

@@ -252,13 +252,15 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
                       int used, double* dst) {
   typedef double V4 __attribute__((vector_size(32)));
   typedef double U4 __attribute__((vector_size(32), aligned(8), may_alias));
-  auto fma4 = [](double a, const V4& b, V4 acc) -> V4 {
+  // By pointer: a vector returned by value changes the ABI without AVX.
+  auto fma4 = [](double a, const V4& b, V4* acc) {
 #if defined(__FMA__)
-    return (V4)_mm256_fmadd_pd(_mm256_set1_pd(a), (__m256d)b, (__m256d)acc);
+    *acc = (V4)_mm256_fmadd_pd(_mm256_set1_pd(a), (__m256d)b, (__m256d)*acc);
 #else
-    return acc + a * b;
+    *acc += a * b;
 #endif
   };
+
   int c = 0;
   for (; c + 16 <= used; c += 16) {
     V4 a0 = {}, a1 = {}, a2 = {}, a3 = {};
@@ -266,10 +268,10 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
       const double gq = g[q];
       if (gq == 0.0) continue;
       const double* src = rows[q] + c;
-      a0 = fma4(gq, *reinterpret_cast<const U4*>(src), a0);
-      a1 = fma4(gq, *reinterpret_cast<const U4*>(src + 4), a1);
-      a2 = fma4(gq, *reinterpret_cast<const U4*>(src + 8), a2);
-      a3 = fma4(gq, *reinterpret_cast<const U4*>(src + 12), a3);
+      fma4(gq, *reinterpret_cast<const U4*>(src), &a0);
+      fma4(gq, *reinterpret_cast<const U4*>(src + 4), &a1);
+      fma4(gq, *reinterpret_cast<const U4*>(src + 8), &a2);
+      fma4(gq, *reinterpret_cast<const U4*>(src + 12), &a3);
     }
     *reinterpret_cast<U4*>(dst + c) = a0;
     *reinterpret_cast<U4*>(dst + c + 4) = a1;
@@ -281,7 +283,7 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
     for (int q = 0; q < num_rows; ++q) {
       const double gq = g[q];
       if (gq == 0.0) continue;
-      a0 = fma4(gq, *reinterpret_cast<const U4*>(rows[q] + c), a0);
+      fma4(gq, *reinterpret_cast<const U4*>(rows[q] + c), &a0);
     }
     *reinterpret_cast<U4*>(dst + c) = a0;
   }
