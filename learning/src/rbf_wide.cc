@@ -31,6 +31,7 @@ RISKMPC_AVX512_TARGET void RbfVectorEight(const double* q, const Matrix& points,
   const Eigen::Index ld = points.rows();
   const int eights = n & ~7;
   int i = 0;
+  for (; i + 24 <= eights; i += 24) RbfPackets<8, 3>(q, p, ld, d, i, sf2, k);
   for (; i + 16 <= eights; i += 16) RbfPackets<8, 2>(q, p, ld, d, i, sf2, k);
   for (; i < eights; i += 8) RbfPackets<8, 1>(q, p, ld, d, i, sf2, k);
   const int blocked = n & ~3;
