@@ -123,60 +123,28 @@ struct Lanes<8> {
 // Clang on x86-64): the kernels with eight-lane variants check it once.
 bool Avx512Available();
 
-// v_a <- exp(v_a), a = 0..3, for v_a in [-kFarSquared / 2, 0] within 2 ulp of
-// the exact value, and exactly 0 below that range (the kernel's far cutoff:
-// there the kernel is below 3e-261 sf2, and the exact value would soon be
-// subnormal, whose arithmetic runs about a hundred times slower). Why not
-// Eigen's exp: it serves the whole double range (a rational approximation with
-// a division, a general ldexp) and took about 1.6 times as long; in this range
-// 2^n is a normal number built from its exponent bits.
+// v_a <- exp(v_a) for every lane a of the P vectors v[0..P-1], for v_a in
+// [-kFarSquared / 2, 0] within 2 ulp of the exact value, and exactly 0
+// below that range (the kernel's far cutoff: there the kernel is below
+// 3e-261 sf2, and the exact value would soon be subnormal, whose arithmetic
+// runs about a hundred times slower). Why not Eigen's exp: it serves the
+// whole double range (a rational approximation with a division, a general
+// ldexp) and took about 1.6 times as long; in this range 2^n is a normal
+// number built from its exponent bits.
 //
 // Method: n = round(x / ln 2), r = x - n ln 2 in two parts (Cody and Waite:
 // n ln2_hi is exact for |n| < 2^11), e^r by its Taylor polynomial of degree
-// 13 (truncation below 5e-18 for |r| <= ln2 / 2), times 2^n. By reference,
-// not by value: a vector argument's ABI differs with and without AVX.
-// V is a vector of doubles (Double4, or eight lanes where the caller is
-// compiled for AVX-512) and B the unsigned vector of the same size. Always
-// inlined, so that it is compiled for the caller's instruction set.
-template <typename V, typename B>
-inline __attribute__((always_inline)) void ExpKernelRangeOf(V& v) {
-  V x = v;
-  constexpr double kLog2e = 1.4426950408889634;
-  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  constexpr double kLowest = -0.5 * kFarSquared;
-  const B keep = (B)(x >= kLowest);  // all ones where x is in range
-  x = x >= kLowest ? x : kLowest;
-  // kd holds n in its low mantissa bits: adding 1.5 * 2^52 rounds to an
-  // integer.
-  const V kd = x * kLog2e + kShift;
-  const V n = kd - kShift;
-  V r = x - n * kLn2Hi;
-  r = r - n * kLn2Lo;
-  // 1/k! for k = 13 down to 2.
-  constexpr double c[] = {
-      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
-      1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
-      1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5};
-  V p = r * c[0] + c[1];
-  for (int k = 2; k < 12; ++k) p = p * r + c[k];
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  // 2^n from the exponent field: the low 12 bits of kd's mantissa are those
-  // of n, and n + 1023 is in [157, 1023].
-  const B scale = ((B)kd << 52) + (B{} + (std::uint64_t{1023} << 52));
-  v = (V)((B)(p * (V)scale) & keep);
-}
-inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
-
-// ExpKernelRangeOf on P vectors at once, each step applied to all of them:
-// the same operations lane by lane (so the same values), but the P
-// polynomial chains are interleaved in the instruction stream. One chain
-// after the other, the out-of-order window filled with the waiting steps of
-// one or two chains, and the FMA units idled.
-// kKeepOrder: V fits one register (Double8 in an AVX-512 function, Double4
-// where kFourLanesInOneRegister).
+// 13 (truncation below 5e-18 for |r| <= ln2 / 2), times 2^n.
+//
+// V is a vector of doubles (Double4, or Double8 where the caller is compiled
+// for AVX-512) and B the unsigned vector of the same size; always inlined,
+// so that it is compiled for the caller's instruction set. Each step is
+// applied to all P vectors in turn, so their polynomial chains are
+// interleaved in the instruction stream: one chain after the other, the
+// out-of-order window filled with the waiting steps of one or two chains
+// and the FMA units idled. Every lane sees the same operations whatever P,
+// so the values do not depend on it. kKeepOrder: V fits one register
+// (Double8 in an AVX-512 function, Double4 where kFourLanesInOneRegister).
 template <typename V, typename B, int P, bool kKeepOrder>
 RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   constexpr double kLog2e = 1.4426950408889634;
@@ -184,6 +152,7 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   constexpr double kLn2Hi = 6.93147180369123816490e-01;
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kLowest = -0.5 * kFarSquared;
+  // 1/k! for k = 13 down to 2.
   constexpr double c[] = {
       1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
       1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
@@ -195,6 +164,8 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
     V x = v[a];
     keep[a] = (B)(x >= kLowest);
     x = x >= kLowest ? x : kLowest;
+    // kd holds n in its low mantissa bits: adding 1.5 * 2^52 rounds to an
+    // integer.
     kd[a] = x * kLog2e + kShift;
     const V n = kd[a] - kShift;
     r[a] = x - n * kLn2Hi;
@@ -216,10 +187,20 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   for (int a = 0; a < P; ++a) {
     p[a] = p[a] * r[a] + 1.0;
     p[a] = p[a] * r[a] + 1.0;
+    // 2^n from the exponent field: the low 12 bits of kd's mantissa are
+    // those of n, and n + 1023 is in [157, 1023].
     const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
     v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
   }
 }
+
+// One vector. By reference, not by value: a vector argument's ABI differs
+// with and without AVX.
+template <typename V, typename B>
+RISKMPC_INLINE void ExpKernelRangeOf(V& v) {
+  ExpKernelRangeMany<V, B, 1, false>(&v);
+}
+inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
 
 // Rows of storage for n points such that the kernel's last block of four
 // reads inside it (see RbfVector).

@@ -79,6 +79,43 @@ TEST(RbfVector, MatchesTheDirectSumForEveryTailLength) {
   }
 }
 
+// The grouped and eight-lane paths do the same operations lane by lane, so
+// the closed loop does not depend on the CPU's vector width.
+TEST(RbfVector, EveryPathGivesTheSameBitsForEverySizeUpToSixtyFive) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.5);
+  for (int n = 1; n <= 65; ++n) {
+    for (int padded = 0; padded < 2; ++padded) {
+      Matrix points(padded ? PaddedRows(n) : n, 6);
+      for (int i = 0; i < points.rows(); ++i) {
+        for (int j = 0; j < 6; ++j) points(i, j) = normal(rng);
+      }
+      double q[6], four[72], wide[72];
+      for (double& v : q) v = normal(rng);
+      RbfVector(q, points, n, 1.3, four);
+      RbfVectorWide(q, points, n, 1.3, wide);
+      for (int i = 0; i < n; ++i) {
+        // Exact equality: both are the same sequence of IEEE operations.
+        EXPECT_EQ(four[i], wide[i]) << "n = " << n << ", i = " << i;
+      }
+      // The reference: one packet of four at a time, no grouping.
+      for (int i = 0; i + 4 <= n; i += 4) {
+        Double4 r2 = {0.0, 0.0, 0.0, 0.0};
+        for (int j = 0; j < 6; ++j) {
+          const Double4 v = Four(&points(i, j)) - q[j];
+          AddSquare(v, &r2);
+        }
+        r2 *= -0.5;
+        ExpKernelRange(r2);
+        r2 *= 1.3;
+        for (int a = 0; a < 4; ++a) {
+          EXPECT_EQ(four[i + a], r2[a]) << "n = " << n << ", i = " << i + a;
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace internal
 }  // namespace riskmpc
