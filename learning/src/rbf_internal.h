@@ -239,24 +239,25 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
 // points are one more packet whose extra lanes are computed and dropped
 // (rows beyond n must hold finite values); otherwise they are assembled one
 // entry at a time, which stalls on the narrow stores.
-inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
-                      double* k) {
+// The kernel entries from point i0 on (i0 a multiple of four) in packets of
+// four, and the last n % 4 as RbfVector says: the common end of every
+// kernel vector path. Always inlined, so compiled for the caller's target.
+RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
+                                      int n, int i0, double sf2, double* k) {
   const int d = static_cast<int>(points.cols());
   const double* p = points.data();
   const Eigen::Index ld = points.rows();
   const int blocked = n & ~3;
   const int tail = n - blocked;
   const int packets = tail > 0 && ld >= blocked + 4 ? blocked + 4 : blocked;
-  int i = 0;
-  for (; i + 16 <= blocked; i += 16) RbfPackets<4, 4>(q, p, ld, d, i, sf2, k);
-  for (; i < packets; i += 4) {
+  for (int i = i0; i < packets; i += 4) {
     Double4 r2 = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < d; ++j) {
       const Double4 v = Four(p + j * ld + i) - q[j];
       AddSquare(v, &r2);
     }
     r2 *= -0.5;
-    ExpKernelRange(r2);
+    ExpKernelRangeOf<Double4, Bits4>(r2);
     r2 *= sf2;
     if (i < blocked) {
       Four(k + i) = r2;
@@ -272,9 +273,20 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
       AddSquare(v, &r2);
     }
     r2 *= -0.5;
-    ExpKernelRange(r2);
+    ExpKernelRangeOf<Double4, Bits4>(r2);
     for (int a = 0; a < tail; ++a) k[blocked + a] = sf2 * r2[a];
   }
+}
+
+inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
+                      double* k) {
+  const int d = static_cast<int>(points.cols());
+  const double* p = points.data();
+  const Eigen::Index ld = points.rows();
+  const int blocked = n & ~3;
+  int i = 0;
+  for (; i + 16 <= blocked; i += 16) RbfPackets<4, 4>(q, p, ld, d, i, sf2, k);
+  RbfVectorFourFrom(q, points, n, i, sf2, k);
 }
 
 // RbfVector, eight points at a time where Avx512Available(): the same
