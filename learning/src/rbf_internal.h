@@ -289,8 +289,9 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
   RbfVectorFourFrom(q, points, n, i, sf2, k);
 }
 
-// RbfVector, eight points at a time where Avx512Available(): the same
-// operations lane by lane, so the same values.
+// RbfVector, eight points at a time where Avx512Available() and the build
+// has FMA (rbf_wide.cc says why): the same operations lane by lane, so the
+// same values.
 void RbfVectorWide(const double* q, const Matrix& points, int n, double sf2,
                    double* k);
 

@@ -12,7 +12,18 @@ bool Avx512Available() {
 #endif
 }
 
-#if RISKMPC_HAVE_AVX512_TARGET
+// Eight lanes only where this file is compiled with FMA: then both widths
+// fuse the exponential's multiply-adds alike and give the same values, so
+// a binary gives the same closed loop on every CPU it runs on. (In a
+// baseline x86-64 build the four-lane path has no FMA while the AVX-512
+// function would.)
+#if RISKMPC_HAVE_AVX512_TARGET && defined(__FMA__)
+#define RISKMPC_KERNEL_EIGHT_LANES 1
+#else
+#define RISKMPC_KERNEL_EIGHT_LANES 0
+#endif
+
+#if RISKMPC_KERNEL_EIGHT_LANES
 namespace {
 
 // The whole packets of eight (in groups of three, then two, then one),
@@ -36,7 +47,7 @@ RISKMPC_AVX512_TARGET void RbfVectorEight(const double* q, const Matrix& points,
 
 void RbfVectorWide(const double* q, const Matrix& points, int n, double sf2,
                    double* k) {
-#if RISKMPC_HAVE_AVX512_TARGET
+#if RISKMPC_KERNEL_EIGHT_LANES
   if (Avx512Available()) {
     RbfVectorEight(q, points, n, sf2, k);
     return;
