@@ -37,8 +37,10 @@ set(RISKMPC_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # -march=native lets Eigen use AVX2 and fused multiply-adds: GP prediction and
 # the control step run about twice as fast as with the x86-64 baseline (SSE2).
 # Binaries built this way need a CPU with the same features. AVX-512 is left
-# out: it was no faster here, and GCC 12 warns falsely inside its own AVX-512
-# intrinsics (GCC bug 105593).
+# out of the code at large: it was no faster here, and GCC 12 warns falsely
+# inside its own AVX-512 intrinsics (GCC bug 105593). The GP's kernels have
+# eight-lane variants compiled for AVX-512 function by function and chosen
+# at run time (learning/src/rbf_wide.cc, batch_predict.cc).
 if(RISKMPC_NATIVE_ARCH)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag("-march=native -mno-avx512f" RISKMPC_HAS_MARCH_NATIVE)
