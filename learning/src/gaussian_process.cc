@@ -653,7 +653,10 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
   internal::Scratch scratch(kLanes * (n + d), 1);
   double* kr = scratch.vec(0);   // n x kLanes: k*, then v
   double* qz = kr + kLanes * n;  // d x kLanes: scaled inputs
-  std::vector<double> mean_sum(mean ? kLanes * output_dim_ : 0);
+  // The mean sums of every output of a block (on the stack up to 192
+  // outputs, like the other buffers).
+  internal::Scratch mean_scratch(kLanes * output_dim_, 1);
+  double* mean_sum = mean_scratch.vec(0);
   double sum_sq[kLanes];
   const double noise_factor =
       options_.variance == GpVariance::kWithNoise ? 1.0 : 0.0;
@@ -683,7 +686,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
               (X(start + (c < len ? c : 0), j) - x_mean_(j)) * scale;
         }
       }
-      internal::PredictChunk(args, qz, kr, mean_sum.data(), sum_sq, isa);
+      internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, isa);
       for (int a = 0; a < num_out; ++a) {
         const int o = block.outputs[a];
         const double s2 = y_scale_(o) * y_scale_(o);

@@ -51,7 +51,7 @@ long Allocations(F f) {
   return g_allocations;
 }
 
-TEST(GaussianProcess, PredictAndSlideDoNotAllocate) {
+TEST(GaussianProcess, PredictPredictBatchAndSlideDoNotAllocate) {
   Matrix x, y;
   SmoothData(80, 6, 4, 51, &x, &y);
   GaussianProcess::Options options;
@@ -66,6 +66,10 @@ TEST(GaussianProcess, PredictAndSlideDoNotAllocate) {
   double m[4], v[4], dm[24], dv[24];
   EXPECT_EQ(Allocations([&] { gp.Predict(xt.col(60).data(), m, v, dm, dv); }),
             0);
+  // The batch, with outputs of the right size already.
+  const Matrix batch = x.bottomRows(30);
+  Matrix bm(30, 4), bv(30, 4);
+  EXPECT_EQ(Allocations([&] { gp.PredictBatch(batch, &bm, &bv); }), 0);
   // The canary: the counter does see Eigen's allocations.
   EXPECT_GT(Allocations([&] { Matrix big = Matrix::Zero(20, 20); }), 0);
   GpFitReport report;
