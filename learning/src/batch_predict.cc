@@ -1,5 +1,3 @@
-#include <cstdint>
-
 #include "batch_internal.h"
 #include "rbf_internal.h"
 

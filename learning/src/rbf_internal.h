@@ -230,6 +230,38 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   for (int a = 0; a < P; ++a) Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
 }
 
+// The kernel entries from point i0 on (i0 a multiple of four): whole
+// packets of four, then the last n % 4 as RbfVector says. The common end of
+// every kernel vector path; always inlined, so compiled for the caller's
+// target.
+RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
+                                      int n, int i0, double sf2, double* k) {
+  const int d = static_cast<int>(points.cols());
+  const double* p = points.data();
+  const Eigen::Index ld = points.rows();
+  const int blocked = n & ~3;
+  const int tail = n - blocked;
+  for (int i = i0; i < blocked; i += 4) {
+    RbfPackets<4, 1>(q, p, ld, d, i, sf2, k);
+  }
+  if (tail == 0) return;
+  // One vector load per column where the rows are padded, else assembled.
+  const bool padded = ld >= blocked + 4;
+  Double4 r2 = {0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < d; ++j) {
+    Double4 v = {0.0, 0.0, 0.0, 0.0};
+    if (padded) {
+      v = Four(p + j * ld + blocked) - q[j];
+    } else {
+      for (int a = 0; a < tail; ++a) v[a] = p[j * ld + blocked + a] - q[j];
+    }
+    AddSquare(v, &r2);
+  }
+  r2 *= -0.5;
+  ExpKernelRangeOf<Double4, Bits4>(r2);
+  for (int a = 0; a < tail; ++a) k[blocked + a] = r2[a] * sf2;
+}
+
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. Four points at a
 // time, each packet's squared distance summed in a register over the d
@@ -239,45 +271,6 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
 // points are one more packet whose extra lanes are computed and dropped
 // (rows beyond n must hold finite values); otherwise they are assembled one
 // entry at a time, which stalls on the narrow stores.
-// The kernel entries from point i0 on (i0 a multiple of four) in packets of
-// four, and the last n % 4 as RbfVector says: the common end of every
-// kernel vector path. Always inlined, so compiled for the caller's target.
-RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
-                                      int n, int i0, double sf2, double* k) {
-  const int d = static_cast<int>(points.cols());
-  const double* p = points.data();
-  const Eigen::Index ld = points.rows();
-  const int blocked = n & ~3;
-  const int tail = n - blocked;
-  const int packets = tail > 0 && ld >= blocked + 4 ? blocked + 4 : blocked;
-  for (int i = i0; i < packets; i += 4) {
-    Double4 r2 = {0.0, 0.0, 0.0, 0.0};
-    for (int j = 0; j < d; ++j) {
-      const Double4 v = Four(p + j * ld + i) - q[j];
-      AddSquare(v, &r2);
-    }
-    r2 *= -0.5;
-    ExpKernelRangeOf<Double4, Bits4>(r2);
-    r2 *= sf2;
-    if (i < blocked) {
-      Four(k + i) = r2;
-    } else {
-      for (int a = 0; a < tail; ++a) k[i + a] = r2[a];
-    }
-  }
-  if (packets == blocked && tail > 0) {
-    Double4 r2 = {0.0, 0.0, 0.0, 0.0};
-    for (int j = 0; j < d; ++j) {
-      Double4 v = {0.0, 0.0, 0.0, 0.0};
-      for (int a = 0; a < tail; ++a) v[a] = p[j * ld + blocked + a] - q[j];
-      AddSquare(v, &r2);
-    }
-    r2 *= -0.5;
-    ExpKernelRangeOf<Double4, Bits4>(r2);
-    for (int a = 0; a < tail; ++a) k[blocked + a] = sf2 * r2[a];
-  }
-}
-
 inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
                       double* k) {
   const int d = static_cast<int>(points.cols());
