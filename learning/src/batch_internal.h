@@ -6,10 +6,13 @@
 // right-hand sides spent half its time packing operands. Here each row of L
 // is a scalar broadcast against all inputs at once, and the substitution's
 // partial sums stay in registers. Where the CPU has AVX-512 (checked at run
-// time), the chunk runs on eight-lane vectors; otherwise on four.
+// time), the chunk runs on eight-lane vectors; otherwise on four. Its values
+// agree with Predict's to a few ulp, not bit for bit: on eight lanes it has
+// its own exponential, and its distances are fused.
 //
 //   internal::BatchChunkArgs args = ...;  // one GP block
-//   internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, BestBatchIsa());
+//   internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, BestBatchIsa(),
+//                          lanes);
 #ifndef RISKMPC_LEARNING_SRC_BATCH_INTERNAL_H_
 #define RISKMPC_LEARNING_SRC_BATCH_INTERNAL_H_
 
@@ -43,10 +46,12 @@ bool BatchIsaAvailable(BatchIsa isa);
 // qz: d x kBatchLanes scaled inputs (input c in column c of each row j, at
 // qz[j * kBatchLanes + c]). kr: n x kBatchLanes scratch. Writes
 // mean_sum[a * kBatchLanes + c] = sum_i alpha(i, a) k*_i(c) for
-// a < num_alpha and, if args.variance, sum_sq[c] = ||L^-1 k*(c)||^2.
-// isa must be available.
+// a < num_alpha and, if args.variance, sum_sq[c] = ||L^-1 k*(c)||^2, for
+// the inputs c < lanes (at least those: the tail of a batch runs on fewer
+// vectors). isa must be available.
 void PredictChunk(const BatchChunkArgs& args, const double* qz, double* kr,
-                  double* mean_sum, double* sum_sq, BatchIsa isa);
+                  double* mean_sum, double* sum_sq, BatchIsa isa,
+                  int lanes = kBatchLanes);
 
 }  // namespace internal
 }  // namespace riskmpc

@@ -627,7 +627,9 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
                                    Matrix* variance) const {
   if (!fitted() || X.cols() != input_dim_) return false;
   const int b = static_cast<int>(X.rows()), n = num_points_, d = input_dim_;
-  if (!X.allFinite()) return false;
+  // x * 0 is 0 for finite x and NaN otherwise; the sum is one vectorized
+  // pass (Eigen's allFinite branches on every entry, 2 % of a batch of 100).
+  if (!((X.array() * 0.0).sum() == 0.0)) return false;
   if (mean) mean->resize(b, output_dim_);
   if (variance) variance->resize(b, output_dim_);
   if (b < 4) {
@@ -686,7 +688,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
               (X(start + (c < len ? c : 0), j) - x_mean_(j)) * scale;
         }
       }
-      internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, isa);
+      internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, isa, len);
       for (int a = 0; a < num_out; ++a) {
         const int o = block.outputs[a];
         const double s2 = y_scale_(o) * y_scale_(o);

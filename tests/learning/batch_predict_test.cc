@@ -23,8 +23,9 @@ std::vector<BatchIsa> AvailableIsas() {
   return isas;
 }
 
-TEST(BatchPredict,
-     EveryLaneWidthMatchesDirectEvaluationForEverySizeUpToFortyThree) {
+TEST(
+    BatchPredict,
+    EveryLaneWidthAndChunkFillMatchesDirectEvaluationForEverySizeUpToFortyThree) {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> g(0.0, 1.0);
   const int d = 3, outputs = 2;
@@ -67,29 +68,89 @@ TEST(BatchPredict,
     std::vector<double> qz(d * kBatchLanes);
     for (double& v : qz) v = 1.5 * g(rng);
     for (BatchIsa isa : AvailableIsas()) {
-      std::vector<double> kr(n * kBatchLanes), mean(outputs * kBatchLanes);
-      double sum_sq[kBatchLanes];
-      PredictChunk(args, qz.data(), kr.data(), mean.data(), sum_sq, isa);
-      for (int c = 0; c < kBatchLanes; ++c) {
-        Eigen::VectorXd ks(n);
-        for (int i = 0; i < n; ++i) {
-          double r2 = 0.0;
-          for (int j = 0; j < d; ++j) {
-            const double diff = qz[j * kBatchLanes + c] - points(i, j);
-            r2 += diff * diff;
+      // A chunk's used inputs select how many vectors it runs on: 4, 8, 16.
+      for (int lanes : {3, 4, 5, 8, 9, 16}) {
+        std::vector<double> kr(n * kBatchLanes), mean(outputs * kBatchLanes);
+        double sum_sq[kBatchLanes];
+        PredictChunk(args, qz.data(), kr.data(), mean.data(), sum_sq, isa,
+                     lanes);
+        for (int c = 0; c < lanes; ++c) {
+          Eigen::VectorXd ks(n);
+          for (int i = 0; i < n; ++i) {
+            double r2 = 0.0;
+            for (int j = 0; j < d; ++j) {
+              const double diff = qz[j * kBatchLanes + c] - points(i, j);
+              r2 += diff * diff;
+            }
+            ks(i) = sf2 * std::exp(-0.5 * r2);
           }
-          ks(i) = sf2 * std::exp(-0.5 * r2);
+          const double expected_sq =
+              l.triangularView<Eigen::Lower>().solve(ks).squaredNorm();
+          EXPECT_NEAR(sum_sq[c], expected_sq, 1e-12 * (1.0 + expected_sq))
+              << "n = " << n << ", lane " << c;
+          for (int o = 0; o < outputs; ++o) {
+            const double expected = ks.dot(alpha.col(o).head(n));
+            EXPECT_NEAR(mean[o * kBatchLanes + c], expected,
+                        1e-12 * (1.0 + std::abs(expected)))
+                << "n = " << n << ", output " << o;
+          }
         }
-        const double expected_sq =
-            l.triangularView<Eigen::Lower>().solve(ks).squaredNorm();
-        EXPECT_NEAR(sum_sq[c], expected_sq, 1e-12 * (1.0 + expected_sq))
-            << "n = " << n << ", lane " << c;
-        for (int o = 0; o < outputs; ++o) {
-          const double expected = ks.dot(alpha.col(o).head(n));
-          EXPECT_NEAR(mean[o * kBatchLanes + c], expected,
-                      1e-12 * (1.0 + std::abs(expected)))
-              << "n = " << n << ", output " << o;
+      }
+    }
+  }
+}
+
+// Without the variance the chunk leaves k* in its scratch: every kernel
+// value within a few ulp of sf2 exp(-r^2 / 2) down to exp(-590), and exactly
+// zero past the far cutoff (r^2 > 1200).
+TEST(BatchPredict,
+     KernelValuesFollowTheExponentialOverItsRangeAndVanishPastIt) {
+  const int n = 37, d = 2;
+  const double sf2 = 1.3;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd points(n, d);
+  for (int i = 0; i < points.size(); ++i) points.data()[i] = u(rng);
+  Eigen::MatrixXd factor = Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd inv_diag = Eigen::VectorXd::Ones(n);
+  BatchChunkArgs args;
+  args.n = n;
+  args.d = d;
+  args.sf2 = sf2;
+  args.points = points.data();
+  args.pld = n;
+  args.factor = factor.data();
+  args.ld = n;
+  args.inv_diag = inv_diag.data();
+  args.variance = false;
+  // Lane c sits at distance up to about 2.1 c from the data: r^2 from 0 to
+  // about 1100 over lanes 0 .. 15, then lane 15 far past the cutoff.
+  std::vector<double> qz(d * kBatchLanes);
+  for (int c = 0; c < kBatchLanes; ++c) {
+    const double t = c < 15 ? 1.6 * c : 40.0;
+    qz[c] = t + 0.1 * u(rng);
+    qz[kBatchLanes + c] = -t;
+  }
+  for (BatchIsa isa : AvailableIsas()) {
+    std::vector<double> kr(n * kBatchLanes);
+    PredictChunk(args, qz.data(), kr.data(), nullptr, nullptr, isa);
+    for (int i = 0; i < n; ++i) {
+      for (int c = 0; c < kBatchLanes; ++c) {
+        double r2 = 0.0;
+        for (int j = 0; j < d; ++j) {
+          const double diff = qz[j * kBatchLanes + c] - points(i, j);
+          r2 += diff * diff;
         }
+        const double got = kr[i * kBatchLanes + c];
+        if (r2 > 1200.0) {
+          EXPECT_EQ(got, 0.0) << "lane " << c << ", r2 = " << r2;
+          continue;
+        }
+        const double expected = sf2 * std::exp(-0.5 * r2);
+        // A few ulp of the exponential, plus r2's own rounding (r2 / 2
+        // times 2^-52, relative).
+        EXPECT_NEAR(got, expected, (8e-16 + 2.3e-16 * r2) * expected)
+            << "lane " << c << ", point " << i << ", r2 = " << r2;
       }
     }
   }
