@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include "riskmpc/learning/hyperparameter_fit.h"
@@ -207,6 +208,45 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePrediction) {
       EXPECT_NEAR(mean(q, o), m[o], 1e-12);
       EXPECT_NEAR(var(q, o), v[o], 1e-12);
     }
+  }
+}
+
+// 130 points (neither a multiple of the kernel's four rows nor of the
+// substitution's eight) and 37 inputs: two full chunks and one of five.
+TEST(GaussianProcess, BatchPredictionEqualsPointwisePredictionForUnevenSizes) {
+  Matrix x, y, xq, unused;
+  SmoothData(130, 6, 2, 9, &x, &y);
+  SmoothData(37, 6, 1, 10, &xq, &unused);
+  GaussianProcess gp;
+  ASSERT_TRUE(gp.Fit(x, y, {GpHyperparameters::Default(6)}, nullptr));
+  Matrix mean, var;
+  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  for (int q = 0; q < xq.rows(); ++q) {
+    const Vector xi = xq.row(q).transpose();
+    double m[2], v[2];
+    ASSERT_TRUE(gp.Predict(xi.data(), m, v, nullptr, nullptr));
+    for (int o = 0; o < 2; ++o) {
+      EXPECT_NEAR(mean(q, o), m[o], 1e-12 * (1.0 + std::abs(m[o])));
+      EXPECT_NEAR(var(q, o), v[o], 1e-12 * (1.0 + v[o]));
+    }
+  }
+}
+
+TEST(GaussianProcess, BatchPredictionRejectsNonFiniteInputs) {
+  Matrix x, y, xq, unused;
+  SmoothData(30, 6, 1, 11, &x, &y);
+  SmoothData(20, 6, 1, 12, &xq, &unused);
+  GaussianProcess gp;
+  ASSERT_TRUE(gp.Fit(x, y, {GpHyperparameters::Default(6)}, nullptr));
+  Matrix mean, var;
+  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
+                     std::numeric_limits<double>::infinity(),
+                     -std::numeric_limits<double>::infinity()}) {
+    Matrix with_bad = xq;
+    with_bad(17, 3) = bad;
+    EXPECT_FALSE(gp.PredictBatch(with_bad, &mean, &var)) << bad;
+    EXPECT_FALSE(gp.PredictBatch(with_bad.bottomRows(3), &mean, &var)) << bad;
   }
 }
 
