@@ -23,6 +23,26 @@ std::vector<BatchIsa> AvailableIsas() {
   return isas;
 }
 
+// The chunk's arguments over Eigen storage (alpha may be empty: no mean).
+BatchChunkArgs ChunkArgs(int n, double sf2, const Eigen::MatrixXd& points,
+                         const Eigen::MatrixXd& factor,
+                         const Eigen::VectorXd& inv_diag,
+                         const Eigen::MatrixXd& alpha) {
+  BatchChunkArgs args;
+  args.n = n;
+  args.d = static_cast<int>(points.cols());
+  args.sf2 = sf2;
+  args.points = points.data();
+  args.pld = points.rows();
+  args.factor = factor.data();
+  args.ld = factor.rows();
+  args.inv_diag = inv_diag.data();
+  args.alpha = alpha.data();
+  args.ald = alpha.rows();
+  args.num_alpha = static_cast<int>(alpha.cols());
+  return args;
+}
+
 TEST(
     BatchPredict,
     EveryLaneWidthAndChunkFillMatchesDirectEvaluationForEverySizeUpToFortyThree) {
@@ -53,18 +73,8 @@ TEST(
     for (int i = 0; i <= n; ++i) {
       for (int o = 0; o < outputs; ++o) alpha(i, o) = g(rng);
     }
-    BatchChunkArgs args;
-    args.n = n;
-    args.d = d;
-    args.sf2 = sf2;
-    args.points = points.data();
-    args.pld = pld;
-    args.factor = factor.data();
-    args.ld = ld;
-    args.inv_diag = inv_diag.data();
-    args.alpha = alpha.data();
-    args.ald = alpha.rows();
-    args.num_alpha = outputs;
+    const BatchChunkArgs args =
+        ChunkArgs(n, sf2, points, factor, inv_diag, alpha);
     std::vector<double> qz(d * kBatchLanes);
     for (double& v : qz) v = 1.5 * g(rng);
     for (BatchIsa isa : AvailableIsas()) {
@@ -113,15 +123,7 @@ TEST(BatchPredict,
   for (int i = 0; i < points.size(); ++i) points.data()[i] = u(rng);
   Eigen::MatrixXd factor = Eigen::MatrixXd::Identity(n, n);
   Eigen::VectorXd inv_diag = Eigen::VectorXd::Ones(n);
-  BatchChunkArgs args;
-  args.n = n;
-  args.d = d;
-  args.sf2 = sf2;
-  args.points = points.data();
-  args.pld = n;
-  args.factor = factor.data();
-  args.ld = n;
-  args.inv_diag = inv_diag.data();
+  BatchChunkArgs args = ChunkArgs(n, sf2, points, factor, inv_diag, {});
   args.variance = false;
   // Lane c sits at distance up to about 2.1 c from the data: r^2 from 0 to
   // about 1100 over lanes 0 .. 15, then lane 15 far past the cutoff.
