@@ -66,7 +66,7 @@ RISKMPC_INLINE void ExpBatchEight(Double8* v) {
     // j = n mod 8 and m = floor(n / 8) from kd's bits; m + 1023 is in
     // [157, 1023], so 2^(j/8) 2^m is 2^(j/8) with m added to its exponent.
     const B bits = (B)kd[a];
-    const V t = __builtin_shuffle(table, bits & 7);
+    const V t = __builtin_shuffle(table, bits);  // by bits mod 8
     const B scaled = (B)t + ((bits >> 3) << 52);
     v[a] = (V)((B)(p[a] * (V)scaled) & keep[a]);
   }
@@ -174,8 +174,8 @@ RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
   }
 }
 
-// The last rem <= R rows as one block: one row alone is a chain of n
-// dependent multiply-adds per vector, or a lone exponential.
+// The last rem <= R kernel rows as one block: one row alone would be a
+// lone exponential.
 template <int W, int P, int R>
 RISKMPC_INLINE void LastKernelRows(const BatchChunkArgs& a, const double* qz,
                                    int i0, int rem, double* kr) {
@@ -185,11 +185,11 @@ RISKMPC_INLINE void LastKernelRows(const BatchChunkArgs& a, const double* qz,
   }
 }
 template <int W, int P, int R>
-RISKMPC_INLINE void LastSubstituteRows(const BatchChunkArgs& a, int i0, int rem,
-                                       double* kr, typename Lanes<W>::V* ss) {
+RISKMPC_INLINE void FirstSubstituteRows(const BatchChunkArgs& a, int rows,
+                                        double* kr, typename Lanes<W>::V* ss) {
   if constexpr (R > 0) {
-    if (rem != R) return LastSubstituteRows<W, P, R - 1>(a, i0, rem, kr, ss);
-    SubstituteRows<W, P, R>(a, i0, kr, ss);
+    if (rows != R) return FirstSubstituteRows<W, P, R - 1>(a, rows, kr, ss);
+    SubstituteRows<W, P, R>(a, 0, kr, ss);
   }
 }
 
@@ -240,12 +240,13 @@ RISKMPC_INLINE void PredictChunkOf(const BatchChunkArgs& a, const double* qz,
   // accumulators fit AVX-512's registers, and fewer blocks mean fewer
   // serial diagonal blocks.
   constexpr int kSubRows = W == 8 && P == 2 ? 8 : kRows;
-  const int sub_blocked = n - n % kSubRows;
-  for (int i = 0; i < sub_blocked; i += kSubRows) {
+  // The n % kSubRows rows left over go first, where no columns lie left of
+  // them: at the end their few sums would be long dependent chains.
+  const int first = n % kSubRows;
+  FirstSubstituteRows<W, P, kSubRows - 1>(a, first, kr, ss);
+  for (int i = first; i < n; i += kSubRows) {
     SubstituteRows<W, P, kSubRows>(a, i, kr, ss);
   }
-  LastSubstituteRows<W, P, kSubRows - 1>(a, sub_blocked, n - sub_blocked, kr,
-                                         ss);
   for (int p = 0; p < P; ++p) Lanes<W>::At(sum_sq + W * p) = ss[p];
 }
 

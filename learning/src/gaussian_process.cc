@@ -683,10 +683,10 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
       // Unused lanes repeat the first input: finite, and discarded.
       for (int j = 0; j < d; ++j) {
         const double scale = block.inv_lengthscales(j) / x_scale_(j);
-        for (int c = 0; c < kLanes; ++c) {
-          qz[j * kLanes + c] =
-              (X(start + (c < len ? c : 0), j) - x_mean_(j)) * scale;
-        }
+        Eigen::Map<Vector> z(qz + j * kLanes, kLanes);
+        z.head(len) =
+            (X.col(j).segment(start, len).array() - x_mean_(j)) * scale;
+        z.tail(kLanes - len).setConstant(z(0));
       }
       internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, isa, len);
       for (int a = 0; a < num_out; ++a) {
