@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -155,6 +156,40 @@ TEST(BatchPredict,
             << "lane " << c << ", point " << i << ", r2 = " << r2;
       }
     }
+  }
+}
+
+// Exact arguments (q = k / 64, so q^2 / 2 is a double and no distance is
+// rounded): each kernel value within 2.5 ulp of exp(-q^2 / 2) in long
+// double, over the whole range, and zero past it.
+TEST(BatchPredict, KernelExponentialIsWithinTwoAndAHalfUlpOnExactArguments) {
+  const Eigen::MatrixXd points = Eigen::MatrixXd::Zero(1, 1);
+  const Eigen::MatrixXd factor = Eigen::MatrixXd::Identity(1, 1);
+  const Eigen::VectorXd inv_diag = Eigen::VectorXd::Ones(1);
+  BatchChunkArgs args = ChunkArgs(1, 1.0, points, factor, inv_diag, {});
+  args.variance = false;
+  for (BatchIsa isa : AvailableIsas()) {
+    double worst = 0.0;
+    for (int k0 = 0; k0 < 2300; k0 += kBatchLanes) {
+      double qz[kBatchLanes], kr[kBatchLanes];
+      for (int c = 0; c < kBatchLanes; ++c) qz[c] = (k0 + c) / 64.0;
+      PredictChunk(args, qz, kr, nullptr, nullptr, isa);
+      for (int c = 0; c < kBatchLanes; ++c) {
+        const double x = -0.5 * qz[c] * qz[c];  // exact
+        if (x < -600.0) {
+          EXPECT_EQ(kr[c], 0.0) << "x = " << x;
+          continue;
+        }
+        const long double e = std::exp(static_cast<long double>(x));
+        const double rounded = static_cast<double>(e);
+        const double ulp = rounded - std::nextafter(rounded, 0.0);
+        const double err =
+            static_cast<double>(std::fabs(kr[c] - e) / std::fabs(ulp));
+        worst = std::max(worst, err);
+        EXPECT_LE(err, 2.5) << "x = " << x;
+      }
+    }
+    EXPECT_GT(worst, 0.0);  // the comparison saw rounding at all
   }
 }
 
