@@ -189,6 +189,8 @@ RISKMPC_INLINE void LastKernelRows(const BatchChunkArgs& a, const double* qz,
     KernelRows<W, P, R>(a, qz, i0, kr);
   }
 }
+
+// Substitution rows 0 .. rows - 1 (rows <= R) as one block.
 template <int W, int P, int R>
 RISKMPC_INLINE void FirstSubstituteRows(const BatchChunkArgs& a, int rows,
                                         double* kr, typename Lanes<W>::V* ss) {
