@@ -10,79 +10,12 @@ namespace {
 template <int W>
 constexpr bool kInOneRegister = W == 8 || kFourLanesInOneRegister;
 
-// v_a <- exp(v_a) on eight lanes, for the batch: the kernel vector's
-// exponential (ExpKernelRangeMany, same range and cutoff) with a table of
-// 2^(j/16) held in two registers. n = round(16 x / ln 2) = 16 m + j, r = x -
-// n ln2 / 16 in two parts (the high part has 21 trailing zero bits, and |n|
-// < 14000), e^r by its Taylor polynomial of degree 7 (truncation below 2e-18
-// for |r| <= ln2 / 32), times 2^(j/16) (a two-register lane permutation)
-// times 2^m (added to the exponent field): 11 multiply-adds per vector
-// instead of 17, within about 2 ulp (1.96 at most over 32 million random
-// arguments). Each step is applied to all P vectors in turn (see
-// ExpKernelRangeMany).
-template <int P>
-RISKMPC_INLINE void ExpBatchEight(Double8* v) {
-  typedef Double8 V;
-  typedef Bits8 B;
-  constexpr double kSixteenLog2e = 16.0 * 1.4426950408889634;
-  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
-  constexpr double kLn2Hi16 = 6.93147180369123816490e-01 / 16.0;
-  constexpr double kLn2Lo16 = 1.90821492927058770002e-10 / 16.0;
-  constexpr double kLowest = -0.5 * kFarSquared;
-  // 1/k! for k = 7 down to 2.
-  constexpr double c[] = {1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0,
-                          1.0 / 24.0,   1.0 / 6.0,   0.5};
-  const V low = {1.0,
-                 1.0442737824274138,
-                 1.0905077326652577,
-                 1.1387886347566916,
-                 1.189207115002721,
-                 1.241857812073484,
-                 1.2968395546510096,
-                 1.3542555469368927};
-  const V high = {1.4142135623730951, 1.4768261459394993, 1.5422108254079407,
-                  1.6104903319492543, 1.681792830507429,  1.7562521603732995,
-                  1.8340080864093424, 1.9152065613971474};
-  B keep[P];
-  V kd[P], r[P], p[P];
-#pragma GCC unroll 16
-  for (int a = 0; a < P; ++a) {
-    V x = v[a];
-    keep[a] = (B)(x >= kLowest);
-    x = x >= kLowest ? x : kLowest;
-    kd[a] = x * kSixteenLog2e + kShift;  // n in the low mantissa bits
-    const V n = kd[a] - kShift;
-    r[a] = x - n * kLn2Hi16;
-    r[a] = r[a] - n * kLn2Lo16;
-    p[a] = r[a] * c[0] + c[1];
-  }
-#pragma GCC unroll 16
-  for (int k = 2; k < 6; ++k) {
-#pragma GCC unroll 16
-    for (int a = 0; a < P; ++a) p[a] = p[a] * r[a] + c[k];
-#pragma GCC unroll 16
-    for (int a = 0; a < P; ++a) asm volatile("" : "+v"(p[a]));
-  }
-#pragma GCC unroll 16
-  for (int a = 0; a < P; ++a) {
-    p[a] = p[a] * r[a] + 1.0;
-    p[a] = p[a] * r[a] + 1.0;
-    // j = n mod 16 and m = floor(n / 16) from kd's bits; m + 1023 is in
-    // [157, 1023], so 2^(j/16) 2^m is 2^(j/16) with m added to its
-    // exponent. The permutation reads only the index's low four bits.
-    const B bits = (B)kd[a];
-    const V t = __builtin_shuffle(low, high, bits);
-    const B scaled = (B)t + ((bits >> 4) << 52);
-    v[a] = (V)((B)(p[a] * (V)scaled) & keep[a]);
-  }
-}
-
 // The batch's exponential: the table's on eight lanes, the kernel vector's
 // on four (AVX2 has no lane permutation of four doubles by index).
 template <int W, typename B, int P>
 RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
   if constexpr (W == 8) {
-    ExpBatchEight<P>(v);
+    ExpRangeMany<Double8, Bits8, P, true, 4>(v);
   } else {
     ExpKernelRangeMany<typename Lanes<W>::V, B, P, kInOneRegister<W>>(v);
   }

@@ -3,6 +3,7 @@
 #ifndef RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
 #define RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -123,18 +124,38 @@ struct Lanes<8> {
 // Clang on x86-64): the kernels with eight-lane variants check it once.
 bool Avx512Available();
 
+// 1/k! for k = degree down to 2.
+template <int kDegree>
+constexpr std::array<double, kDegree - 1> InverseFactorials() {
+  std::array<double, kDegree - 1> c{};
+  double factorial = 1.0;  // exact up to 22!
+  for (int k = 2; k <= kDegree; ++k) {
+    factorial *= k;
+    c[kDegree - k] = 1.0 / factorial;
+  }
+  return c;
+}
+
 // v_a <- exp(v_a) for every lane a of the P vectors v[0..P-1], for v_a in
-// [-kFarSquared / 2, 0] within 2 ulp of the exact value, and exactly 0
-// below that range (the kernel's far cutoff: there the kernel is below
-// 3e-261 sf2, and the exact value would soon be subnormal, whose arithmetic
-// runs about a hundred times slower). Why not Eigen's exp: it serves the
-// whole double range (a rational approximation with a division, a general
-// ldexp) and took about 1.6 times as long; in this range 2^n is a normal
-// number built from its exponent bits.
+// [-kFarSquared / 2, 0], and exactly 0 below that range (the kernel's far
+// cutoff: there the kernel is below 3e-261 sf2, and the exact value would
+// soon be subnormal, whose arithmetic runs about a hundred times slower).
+// Why not Eigen's exp: it serves the whole double range (a rational
+// approximation with a division, a general ldexp) and took about 1.6 times
+// as long; in this range 2^n is a normal number built from its exponent
+// bits.
 //
-// Method: n = round(x / ln 2), r = x - n ln 2 in two parts (Cody and Waite:
-// n ln2_hi is exact for |n| < 2^11), e^r by its Taylor polynomial of degree
-// 13 (truncation below 5e-18 for |r| <= ln2 / 2), times 2^n.
+// Method, with T = 2^kTableBits: n = round(T x / ln 2) = T m + j, r = x - n
+// ln 2 / T in two parts (Cody and Waite: ln2_hi has 21 trailing zero bits,
+// so n ln2_hi / T is exact for |n| < 2^21), e^r by its Taylor polynomial,
+// times 2^(j/T) times 2^m (added to the exponent field).
+// - kTableBits = 0 (the kernel vector's, any V): degree 13 (truncation below
+//   5e-18 for |r| <= ln2 / 2), within 2 ulp.
+// - kTableBits = 4 (the batch's, Double8 only): 2^(j/16) from a table of
+//   sixteen in two registers (a two-register lane permutation), degree 7
+//   (truncation below 2e-18 for |r| <= ln2 / 32), 11 multiply-adds per
+//   vector instead of 17, at most 1.96 ulp over 32 million random
+//   arguments.
 //
 // V is a vector of doubles (Double4, or Double8 where the caller is compiled
 // for AVX-512) and B the unsigned vector of the same size; always inlined,
@@ -145,18 +166,18 @@ bool Avx512Available();
 // and the FMA units idled. Every lane sees the same operations whatever P,
 // so the values do not depend on it. kKeepOrder: V fits one register
 // (Double8 in an AVX-512 function, Double4 where kFourLanesInOneRegister).
-template <typename V, typename B, int P, bool kKeepOrder>
-RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
-  constexpr double kLog2e = 1.4426950408889634;
+template <typename V, typename B, int P, bool kKeepOrder, int kTableBits>
+RISKMPC_INLINE void ExpRangeMany(V* v) {
+  static_assert(kTableBits == 0 || (kTableBits == 4 && sizeof(V) == 64),
+                "a table of sixteen, on eight lanes");
+  constexpr double kTable = 1 << kTableBits;
+  constexpr double kLog2e = 1.4426950408889634 * kTable;
   constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
-  constexpr double kLn2Hi = 6.93147180369123816490e-01;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01 / kTable;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10 / kTable;
   constexpr double kLowest = -0.5 * kFarSquared;
-  // 1/k! for k = 13 down to 2.
-  constexpr double c[] = {
-      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0,
-      1.0 / 362880.0,     1.0 / 40320.0,     1.0 / 5040.0,     1.0 / 720.0,
-      1.0 / 120.0,        1.0 / 24.0,        1.0 / 6.0,        0.5};
+  constexpr int kDegree = kTableBits == 0 ? 13 : 7;
+  constexpr std::array<double, kDegree - 1> c = InverseFactorials<kDegree>();
   B keep[P];
   V kd[P], r[P], p[P];
 #pragma GCC unroll 16
@@ -173,7 +194,7 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
     p[a] = r[a] * c[0] + c[1];
   }
 #pragma GCC unroll 16
-  for (int k = 2; k < 12; ++k) {
+  for (int k = 2; k < kDegree - 1; ++k) {
 #pragma GCC unroll 16
     for (int a = 0; a < P; ++a) p[a] = p[a] * r[a] + c[k];
     // Volatile empty asms keep their order: without them GCC emits the
@@ -187,11 +208,39 @@ RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
   for (int a = 0; a < P; ++a) {
     p[a] = p[a] * r[a] + 1.0;
     p[a] = p[a] * r[a] + 1.0;
-    // 2^n from the exponent field: the low 12 bits of kd's mantissa are
-    // those of n, and n + 1023 is in [157, 1023].
-    const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
-    v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
+    if constexpr (kTableBits == 0) {
+      // 2^n from the exponent field: the low 12 bits of kd's mantissa are
+      // those of n, and n + 1023 is in [157, 1023].
+      const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
+      v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
+    } else {
+      const V low = {1.0,
+                     1.0442737824274138,
+                     1.0905077326652577,
+                     1.1387886347566916,
+                     1.189207115002721,
+                     1.241857812073484,
+                     1.2968395546510096,
+                     1.3542555469368927};
+      const V high = {1.4142135623730951, 1.4768261459394993,
+                      1.5422108254079407, 1.6104903319492543,
+                      1.681792830507429,  1.7562521603732995,
+                      1.8340080864093424, 1.9152065613971474};
+      // j = n mod 16 and m = floor(n / 16) from kd's bits; m + 1023 is in
+      // [157, 1023], so 2^(j/16) 2^m is 2^(j/16) with m added to its
+      // exponent. The permutation reads only the index's low four bits.
+      const B bits = (B)kd[a];
+      const V t = __builtin_shuffle(low, high, bits);
+      const B scaled = (B)t + ((bits >> 4) << 52);
+      v[a] = (V)((B)(p[a] * (V)scaled) & keep[a]);
+    }
   }
+}
+
+// The kernel vector's exponential (see ExpRangeMany).
+template <typename V, typename B, int P, bool kKeepOrder>
+RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
+  ExpRangeMany<V, B, P, kKeepOrder, 0>(v);
 }
 
 // One vector. By reference, not by value: a vector argument's ABI differs
