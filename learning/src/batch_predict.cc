@@ -5,11 +5,6 @@ namespace riskmpc {
 namespace internal {
 namespace {
 
-// Whether a vector of W doubles fits one register where it is used (Double8
-// only in the AVX-512 functions below).
-template <int W>
-constexpr bool kInOneRegister = W == 8 || kFourLanesInOneRegister;
-
 // The batch's exponential: the table's on eight lanes, the kernel vector's
 // on four (AVX2 has no lane permutation of four doubles by index).
 template <int W, typename B, int P>

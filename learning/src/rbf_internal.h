@@ -120,6 +120,11 @@ struct Lanes<8> {
   }
 };
 
+// Whether a vector of W doubles fits one register where it is used (Double8
+// only in AVX-512 functions), so that an empty asm can pin it.
+template <int W>
+constexpr bool kInOneRegister = W == 8 || kFourLanesInOneRegister;
+
 // Whether the running CPU has AVX-512F and this build can use it (GCC or
 // Clang on x86-64): the kernels with eight-lane variants check it once.
 bool Avx512Available();
@@ -273,8 +278,7 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   }
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) r2[a] *= -0.5;
-  ExpKernelRangeMany<V, typename Lanes<W>::B, P,
-                     W == 8 || kFourLanesInOneRegister>(r2);
+  ExpKernelRangeMany<V, typename Lanes<W>::B, P, kInOneRegister<W>>(r2);
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
 }
