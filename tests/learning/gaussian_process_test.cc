@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <thread>
+#include <vector>
 
 #include "riskmpc/learning/hyperparameter_fit.h"
 #include "test_util.h"
@@ -189,6 +190,24 @@ TEST(GaussianProcess, LatentVarianceIsTheNoisyOneMinusScaledNoise) {
   }
 }
 
+// PredictBatch against Predict, input by input, to 1e-12 relative.
+void ExpectBatchMatchesPointwise(const GaussianProcess& gp, const Matrix& xq) {
+  Matrix mean, var;
+  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
+  const int p = gp.NumOutputs();
+  std::vector<double> m(p), v(p);
+  for (int q = 0; q < xq.rows(); ++q) {
+    const Vector xi = xq.row(q).transpose();
+    ASSERT_TRUE(gp.Predict(xi.data(), m.data(), v.data(), nullptr, nullptr));
+    for (int o = 0; o < p; ++o) {
+      EXPECT_NEAR(mean(q, o), m[o], 1e-12 * (1.0 + std::abs(m[o])))
+          << "input " << q << ", output " << o;
+      EXPECT_NEAR(var(q, o), v[o], 1e-12 * (1.0 + v[o]))
+          << "input " << q << ", output " << o;
+    }
+  }
+}
+
 TEST(GaussianProcess, BatchPredictionEqualsPointwisePrediction) {
   Matrix x, y, xq, unused;
   SmoothData(40, 6, 4, 5, &x, &y);
@@ -219,17 +238,7 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePredictionForUnevenSizes) {
   SmoothData(37, 6, 1, 10, &xq, &unused);
   GaussianProcess gp;
   ASSERT_TRUE(gp.Fit(x, y, {GpHyperparameters::Default(6)}, nullptr));
-  Matrix mean, var;
-  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
-  for (int q = 0; q < xq.rows(); ++q) {
-    const Vector xi = xq.row(q).transpose();
-    double m[2], v[2];
-    ASSERT_TRUE(gp.Predict(xi.data(), m, v, nullptr, nullptr));
-    for (int o = 0; o < 2; ++o) {
-      EXPECT_NEAR(mean(q, o), m[o], 1e-12 * (1.0 + std::abs(m[o])));
-      EXPECT_NEAR(var(q, o), v[o], 1e-12 * (1.0 + v[o]));
-    }
-  }
+  ExpectBatchMatchesPointwise(gp, xq);
 }
 
 TEST(GaussianProcess, BatchPredictionRejectsNonFiniteInputs) {
@@ -266,17 +275,7 @@ TEST(GaussianProcess, BatchPredictionEqualsPointwisePredictionPerOutput) {
     hyper.back().signal_variance = 0.7 + o;
   }
   ASSERT_TRUE(gp.Fit(x, y, hyper, nullptr));
-  Matrix mean, var;
-  ASSERT_TRUE(gp.PredictBatch(xq, &mean, &var));
-  for (int q = 0; q < xq.rows(); ++q) {
-    const Vector xi = xq.row(q).transpose();
-    double m[3], v[3];
-    ASSERT_TRUE(gp.Predict(xi.data(), m, v, nullptr, nullptr));
-    for (int o = 0; o < 3; ++o) {
-      EXPECT_NEAR(mean(q, o), m[o], 1e-12 * (1.0 + std::abs(m[o])));
-      EXPECT_NEAR(var(q, o), v[o], 1e-12 * (1.0 + v[o]));
-    }
-  }
+  ExpectBatchMatchesPointwise(gp, xq);
 }
 
 TEST(GaussianProcess, InterpolatesTheDataWhenNoiseIsSmall) {
