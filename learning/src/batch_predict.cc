@@ -28,7 +28,7 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
   for (int j = 0; j < a.d; ++j) {
     V q[P];
     for (int p = 0; p < P; ++p) {
-      q[p] = Lanes<W>::At(qz + j * kBatchLanes + W * p);
+      q[p] = *Lanes<W>::At(qz + j * kBatchLanes + W * p);
     }
     for (int r = 0; r < R; ++r) {
       const double pij = a.points[j * a.pld + i0 + r];
@@ -54,7 +54,7 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
   if constexpr (kWhole < kCount) Exp<W, B, kCount - kWhole>(flat + kWhole);
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < P; ++p) {
-      Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = a.sf2 * r2[r][p];
+      *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = a.sf2 * r2[r][p];
     }
   }
 }
@@ -72,16 +72,16 @@ RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
   for (int r = 0; r < R; ++r) {
     row[r] = a.factor + (i0 + r) * a.ld;
     for (int p = 0; p < P; ++p) {
-      acc[r][p] = Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p);
+      acc[r][p] = *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p);
     }
   }
   for (int j = 0; j < i0; ++j) {
     V x[P];
     for (int p = 0; p < P; ++p) {
-      x[p] = Lanes<W>::At(kr + j * kBatchLanes + W * p);
+      x[p] = *Lanes<W>::At(kr + j * kBatchLanes + W * p);
       // Each v_j loaded once: left to itself, GCC folds the load into every
       // row's multiply-add, and the loads, not the FMAs, set the pace.
-      if (kInOneRegister<W>) asm("" : "+v"(x[p]));
+      if (kInOneRegister<W>) RISKMPC_PIN_REGISTER(x[p]);
     }
     for (int r = 0; r < R; ++r) {
       const double l = row[r][j];
@@ -102,7 +102,7 @@ RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
   }
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < P; ++p) {
-      Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = acc[r][p];
+      *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = acc[r][p];
     }
   }
 }
@@ -154,19 +154,19 @@ RISKMPC_INLINE void PredictChunkOf(const BatchChunkArgs& a, const double* qz,
       for (int s = 0; s < kSums; ++s) {
         for (int p = 0; p < P; ++p) {
           acc[s][p] +=
-              alpha[i + s] * Lanes<W>::At(kr + (i + s) * kBatchLanes + W * p);
+              alpha[i + s] * *Lanes<W>::At(kr + (i + s) * kBatchLanes + W * p);
         }
       }
     }
     for (int i = whole; i < n; ++i) {
       for (int p = 0; p < P; ++p) {
         acc[i - whole][p] +=
-            alpha[i] * Lanes<W>::At(kr + i * kBatchLanes + W * p);
+            alpha[i] * *Lanes<W>::At(kr + i * kBatchLanes + W * p);
       }
     }
     for (int p = 0; p < P; ++p) {
       for (int s = 1; s < kSums; ++s) acc[0][p] += acc[s][p];
-      Lanes<W>::At(mean_sum + o * kBatchLanes + W * p) = acc[0][p];
+      *Lanes<W>::At(mean_sum + o * kBatchLanes + W * p) = acc[0][p];
     }
   }
   if (!a.variance) return;
@@ -182,7 +182,7 @@ RISKMPC_INLINE void PredictChunkOf(const BatchChunkArgs& a, const double* qz,
   for (int i = first; i < n; i += kSubRows) {
     SubstituteRows<W, P, kSubRows>(a, i, kr, ss);
   }
-  for (int p = 0; p < P; ++p) Lanes<W>::At(sum_sq + W * p) = ss[p];
+  for (int p = 0; p < P; ++p) *Lanes<W>::At(sum_sq + W * p) = ss[p];
 }
 
 // lanes: the chunk's inputs in use; the vectors past them are skipped.

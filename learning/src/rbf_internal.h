@@ -45,12 +45,22 @@ typedef std::uint64_t Bits4 __attribute__((vector_size(32)));
 // doubles of an array seen as one vector (an unaligned load or store).
 typedef double UnalignedDouble4
     __attribute__((vector_size(32), aligned(8), may_alias));
-inline const UnalignedDouble4& Four(const double* p) {
-  return *reinterpret_cast<const UnalignedDouble4*>(p);
+// A pointer, not a reference: clang (14) drops the typedef's alignment from
+// a reference to it and emits aligned loads, which fault on these addresses.
+inline const UnalignedDouble4* FourAt(const double* p) {
+  return reinterpret_cast<const UnalignedDouble4*>(p);
 }
-inline UnalignedDouble4& Four(double* p) {
-  return *reinterpret_cast<UnalignedDouble4*>(p);
+inline UnalignedDouble4* FourAt(double* p) {
+  return reinterpret_cast<UnalignedDouble4*>(p);
 }
+// Lanes i0 .. i3 of a and b side by side (0-3 from a, 4-7 from b).
+#if defined(__clang__)
+#define RISKMPC_SHUFFLE4(a, b, i0, i1, i2, i3) \
+  __builtin_shufflevector(a, b, i0, i1, i2, i3)
+#else
+#define RISKMPC_SHUFFLE4(a, b, i0, i1, i2, i3) \
+  __builtin_shuffle(a, b, Bits4{i0, i1, i2, i3})
+#endif
 
 // Functions with target("avx512f") variants: GCC or Clang on x86-64.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -62,6 +72,20 @@ inline UnalignedDouble4& Four(double* p) {
 #endif
 // Forced inlining, so that a helper is compiled for its caller's target.
 #define RISKMPC_INLINE inline __attribute__((always_inline))
+
+// An empty asm that takes x in a vector register and gives it back: GCC
+// then neither folds the load of x into its uses nor moves the statement
+// (the volatile form) across the others. Clang checks an asm operand's size
+// against the function's own target, which for these always-inlined helpers
+// is the baseline, not the AVX-512 of their callers; its builds go without
+// the hints (same values, only the schedule is the compiler's).
+#if defined(__clang__)
+#define RISKMPC_PIN_REGISTER(x) static_cast<void>(x)
+#define RISKMPC_KEEP_ORDER(x) static_cast<void>(x)
+#else
+#define RISKMPC_PIN_REGISTER(x) asm("" : "+v"(x))
+#define RISKMPC_KEEP_ORDER(x) asm volatile("" : "+v"(x))
+#endif
 
 // The squares of a kernel distance, rounded before they are summed: the
 // barrier keeps the compiler from fusing the product into the sum. Whether
@@ -94,29 +118,29 @@ typedef std::uint64_t Bits8 __attribute__((vector_size(64)));
 typedef double UnalignedDouble8
     __attribute__((vector_size(64), aligned(8), may_alias));
 
-// W doubles: V in registers, B its bits; At(p) the W doubles from p, at
-// any double's address. (Not template arguments: those would lose the
-// unaligned attribute.)
+// W doubles: V in registers, B its bits; *At(p) the W doubles from p, at
+// any double's address (a pointer, as FourAt). (Not template arguments: those
+// would lose the unaligned attribute.)
 template <int W>
 struct Lanes;
 template <>
 struct Lanes<4> {
   typedef Double4 V;
   typedef Bits4 B;
-  static RISKMPC_INLINE const UnalignedDouble4& At(const double* p) {
-    return Four(p);
+  static RISKMPC_INLINE const UnalignedDouble4* At(const double* p) {
+    return FourAt(p);
   }
-  static RISKMPC_INLINE UnalignedDouble4& At(double* p) { return Four(p); }
+  static RISKMPC_INLINE UnalignedDouble4* At(double* p) { return FourAt(p); }
 };
 template <>
 struct Lanes<8> {
   typedef Double8 V;
   typedef Bits8 B;
-  static RISKMPC_INLINE const UnalignedDouble8& At(const double* p) {
-    return *reinterpret_cast<const UnalignedDouble8*>(p);
+  static RISKMPC_INLINE const UnalignedDouble8* At(const double* p) {
+    return reinterpret_cast<const UnalignedDouble8*>(p);
   }
-  static RISKMPC_INLINE UnalignedDouble8& At(double* p) {
-    return *reinterpret_cast<UnalignedDouble8*>(p);
+  static RISKMPC_INLINE UnalignedDouble8* At(double* p) {
+    return reinterpret_cast<UnalignedDouble8*>(p);
   }
 };
 
@@ -206,7 +230,7 @@ RISKMPC_INLINE void ExpRangeMany(V* v) {
     // chains one after the other again.
     if (kKeepOrder) {
 #pragma GCC unroll 16
-      for (int a = 0; a < P; ++a) asm volatile("" : "+v"(p[a]));
+      for (int a = 0; a < P; ++a) RISKMPC_KEEP_ORDER(p[a]);
     }
   }
 #pragma GCC unroll 16
@@ -235,7 +259,17 @@ RISKMPC_INLINE void ExpRangeMany(V* v) {
       // [157, 1023], so 2^(j/16) 2^m is 2^(j/16) with m added to its
       // exponent. The permutation reads only the index's low four bits.
       const B bits = (B)kd[a];
+#if defined(__clang__)
+      // Clang has no two-register permutation by a variable index on
+      // generic vectors (its intrinsic wants the AVX-512 target here).
+      V t = low;
+      for (int i = 0; i < static_cast<int>(sizeof(V) / 8); ++i) {
+        const int j = static_cast<int>(bits[i] & 15);
+        t[i] = j < 8 ? low[j] : high[j - 8];
+      }
+#else
       const V t = __builtin_shuffle(low, high, bits);
+#endif
       const B scaled = (B)t + ((bits >> 4) << 52);
       v[a] = (V)((B)(p[a] * (V)scaled) & keep[a]);
     }
@@ -272,7 +306,7 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   for (int j = 0; j < d; ++j) {
 #pragma GCC unroll 8
     for (int a = 0; a < P; ++a) {
-      const V v = Lanes<W>::At(p + j * ld + i + W * a) - q[j];
+      const V v = *Lanes<W>::At(p + j * ld + i + W * a) - q[j];
       AddSquare(v, &r2[a]);
     }
   }
@@ -280,7 +314,7 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   for (int a = 0; a < P; ++a) r2[a] *= -0.5;
   ExpKernelRangeMany<V, typename Lanes<W>::B, P, kInOneRegister<W>>(r2);
 #pragma GCC unroll 8
-  for (int a = 0; a < P; ++a) Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
+  for (int a = 0; a < P; ++a) *Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
 }
 
 // The kernel entries from point i0 on (i0 a multiple of four): whole
@@ -304,7 +338,7 @@ RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
   for (int j = 0; j < d; ++j) {
     Double4 v = {0.0, 0.0, 0.0, 0.0};
     if (padded) {
-      v = Four(p + j * ld + blocked) - q[j];
+      v = *FourAt(p + j * ld + blocked) - q[j];
     } else {
       for (int a = 0; a < tail; ++a) v[a] = p[j * ld + blocked + a] - q[j];
     }
@@ -356,9 +390,9 @@ inline void RbfGradient(const double* q, const Matrix& points, int n,
     const int width = d - j0 < kChunk ? d - j0 : kChunk;
     Double4 acc[kChunk] = {};
     for (int i = 0; i < blocked; i += 4) {
-      const Double4 ci = Four(c + i);
+      const Double4 ci = *FourAt(c + i);
       for (int j = 0; j < width; ++j) {
-        acc[j] += Four(p + (j0 + j) * ld + i) * ci;
+        acc[j] += *FourAt(p + (j0 + j) * ld + i) * ci;
       }
     }
     for (int j = 0; j < width; ++j) {

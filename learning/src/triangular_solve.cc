@@ -10,24 +10,22 @@ namespace internal {
 // third of a window update at M = 500.
 void MirrorLower(double* a, Eigen::Index ld, int n) {
   const int n4 = n & ~3;
-  const Bits4 lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7};
-  const Bits4 first = {0, 1, 4, 5}, second = {2, 3, 6, 7};
   for (int c0 = 0; c0 < n4; c0 += 4) {
     for (int r0 = c0 + 4; r0 < n4; r0 += 4) {
       // k_j[i] = a(r0 + i, c0 + j).
-      const Double4 k0 = Four(a + c0 * ld + r0);
-      const Double4 k1 = Four(a + (c0 + 1) * ld + r0);
-      const Double4 k2 = Four(a + (c0 + 2) * ld + r0);
-      const Double4 k3 = Four(a + (c0 + 3) * ld + r0);
-      const Double4 t0 = __builtin_shuffle(k0, k1, lo);
-      const Double4 t1 = __builtin_shuffle(k0, k1, hi);
-      const Double4 t2 = __builtin_shuffle(k2, k3, lo);
-      const Double4 t3 = __builtin_shuffle(k2, k3, hi);
+      const Double4 k0 = *FourAt(a + c0 * ld + r0);
+      const Double4 k1 = *FourAt(a + (c0 + 1) * ld + r0);
+      const Double4 k2 = *FourAt(a + (c0 + 2) * ld + r0);
+      const Double4 k3 = *FourAt(a + (c0 + 3) * ld + r0);
+      const Double4 t0 = RISKMPC_SHUFFLE4(k0, k1, 0, 4, 2, 6);
+      const Double4 t1 = RISKMPC_SHUFFLE4(k0, k1, 1, 5, 3, 7);
+      const Double4 t2 = RISKMPC_SHUFFLE4(k2, k3, 0, 4, 2, 6);
+      const Double4 t3 = RISKMPC_SHUFFLE4(k2, k3, 1, 5, 3, 7);
       // Row i of the tile goes to column r0 + i, rows c0 .. c0 + 3.
-      Four(a + r0 * ld + c0) = __builtin_shuffle(t0, t2, first);
-      Four(a + (r0 + 1) * ld + c0) = __builtin_shuffle(t1, t3, first);
-      Four(a + (r0 + 2) * ld + c0) = __builtin_shuffle(t0, t2, second);
-      Four(a + (r0 + 3) * ld + c0) = __builtin_shuffle(t1, t3, second);
+      *FourAt(a + r0 * ld + c0) = RISKMPC_SHUFFLE4(t0, t2, 0, 1, 4, 5);
+      *FourAt(a + (r0 + 1) * ld + c0) = RISKMPC_SHUFFLE4(t1, t3, 0, 1, 4, 5);
+      *FourAt(a + (r0 + 2) * ld + c0) = RISKMPC_SHUFFLE4(t0, t2, 2, 3, 6, 7);
+      *FourAt(a + (r0 + 3) * ld + c0) = RISKMPC_SHUFFLE4(t1, t3, 2, 3, 6, 7);
     }
   }
   for (int c = 1; c < n; ++c) {
@@ -67,8 +65,9 @@ void SolveLower(const double* l, Eigen::Index ld, int n, const double* inv_diag,
     x[j + 3] = x3;
     int i = j + 4;
     for (; i + 4 <= n; i += 4) {
-      Four(x + i) = Four(x + i) - Four(c0 + i) * x0 - Four(c1 + i) * x1 -
-                    Four(c2 + i) * x2 - Four(c3 + i) * x3;
+      *FourAt(x + i) = *FourAt(x + i) - *FourAt(c0 + i) * x0 -
+                       *FourAt(c1 + i) * x1 - *FourAt(c2 + i) * x2 -
+                       *FourAt(c3 + i) * x3;
     }
     for (; i < n; ++i) {
       x[i] = x[i] - c0[i] * x0 - c1[i] * x1 - c2[i] * x2 - c3[i] * x3;
@@ -105,8 +104,9 @@ void SolveUpper(const double* u, Eigen::Index ld, int n, const double* inv_diag,
     x[j + 3] = x3;
     int i = 0;
     for (; i + 4 <= j; i += 4) {
-      Four(x + i) = Four(x + i) - Four(c3 + i) * x3 - Four(c2 + i) * x2 -
-                    Four(c1 + i) * x1 - Four(c0 + i) * x0;
+      *FourAt(x + i) = *FourAt(x + i) - *FourAt(c3 + i) * x3 -
+                       *FourAt(c2 + i) * x2 - *FourAt(c1 + i) * x1 -
+                       *FourAt(c0 + i) * x0;
     }
     for (; i < j; ++i) {
       x[i] = x[i] - c3[i] * x3 - c2[i] * x2 - c1[i] * x1 - c0[i] * x0;

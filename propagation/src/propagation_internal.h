@@ -253,11 +253,14 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
   typedef double V4 __attribute__((vector_size(32)));
   typedef double U4 __attribute__((vector_size(32), aligned(8), may_alias));
   // By pointer: a vector returned by value changes the ABI without AVX.
-  auto fma4 = [](double a, const V4& b, V4* acc) {
+  // b: four doubles at any double's address (U4); a V4 reference would
+  // promise 32-byte alignment.
+  auto fma4 = [](double a, const double* b, V4* acc) {
+    const V4 bv = *reinterpret_cast<const U4*>(b);
 #if defined(__FMA__)
-    *acc = (V4)_mm256_fmadd_pd(_mm256_set1_pd(a), (__m256d)b, (__m256d)*acc);
+    *acc = (V4)_mm256_fmadd_pd(_mm256_set1_pd(a), (__m256d)bv, (__m256d)*acc);
 #else
-    *acc += a * b;
+    *acc += a * bv;
 #endif
   };
 
@@ -268,10 +271,10 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
       const double gq = g[q];
       if (gq == 0.0) continue;
       const double* src = rows[q] + c;
-      fma4(gq, *reinterpret_cast<const U4*>(src), &a0);
-      fma4(gq, *reinterpret_cast<const U4*>(src + 4), &a1);
-      fma4(gq, *reinterpret_cast<const U4*>(src + 8), &a2);
-      fma4(gq, *reinterpret_cast<const U4*>(src + 12), &a3);
+      fma4(gq, src, &a0);
+      fma4(gq, src + 4, &a1);
+      fma4(gq, src + 8, &a2);
+      fma4(gq, src + 12, &a3);
     }
     *reinterpret_cast<U4*>(dst + c) = a0;
     *reinterpret_cast<U4*>(dst + c + 4) = a1;
@@ -283,7 +286,7 @@ inline void ChainRows(const double* g, const double* const* rows, int num_rows,
     for (int q = 0; q < num_rows; ++q) {
       const double gq = g[q];
       if (gq == 0.0) continue;
-      fma4(gq, *reinterpret_cast<const U4*>(rows[q] + c), &a0);
+      fma4(gq, rows[q] + c, &a0);
     }
     *reinterpret_cast<U4*>(dst + c) = a0;
   }

@@ -102,7 +102,7 @@ TEST(RbfVector, EveryPathGivesTheSameBitsForEverySizeUpToSixtyFive) {
       for (int i = 0; i + 4 <= n; i += 4) {
         Double4 r2 = {0.0, 0.0, 0.0, 0.0};
         for (int j = 0; j < 6; ++j) {
-          const Double4 v = Four(&points(i, j)) - q[j];
+          const Double4 v = *FourAt(&points(i, j)) - q[j];
           AddSquare(v, &r2);
         }
         r2 *= -0.5;
