@@ -133,20 +133,11 @@ class LinearizationPropagator final : public Propagator {
       Eigen::Matrix<double, 4, 4, Eigen::RowMajor> A;
       if (!transition.Predict(out->means[k].data(), m.data(), var.data(),
                               A.data(), nullptr)) {
-        if (error)
-          *error = "obstacle transition failed at stage " + std::to_string(k);
-        return false;
+        return internal::ObstacleTransitionFailed(k, error);
       }
       StateMatrix P = A * out->covariances[k] * A.transpose();
       P.diagonal() += var;
-      if (!m.allFinite() || !P.allFinite()) {
-        if (error)
-          *error =
-              "non-finite obstacle forecast at stage " + std::to_string(k + 1);
-        return false;
-      }
-      out->means[k + 1] = m;
-      out->covariances[k + 1] = 0.5 * (P + P.transpose());
+      if (!internal::FinishObstacleStage(k, m, P, out, error)) return false;
     }
     return true;
   }

@@ -149,9 +149,7 @@ class MonteCarloPropagator final : public Propagator {
       for (int p = 0; p < N; ++p) {
         double m[4], var[4];
         if (!transition.Predict(xs[p].data(), m, var, nullptr, nullptr)) {
-          if (error)
-            *error = "obstacle transition failed at stage " + std::to_string(k);
-          return false;
+          return internal::ObstacleTransitionFailed(k, error);
         }
         for (int i = 0; i < 4; ++i) {
           const double sd = var[i] > 0.0 ? std::sqrt(var[i]) : 0.0;
@@ -166,14 +164,7 @@ class MonteCarloPropagator final : public Propagator {
         P += d * d.transpose();
       }
       P /= (N - 1);
-      if (!mean.allFinite() || !P.allFinite()) {
-        if (error)
-          *error =
-              "non-finite obstacle forecast at stage " + std::to_string(k + 1);
-        return false;
-      }
-      out->means[k + 1] = mean;
-      out->covariances[k + 1] = P;
+      if (!internal::FinishObstacleStage(k, mean, P, out, error)) return false;
     }
     return true;
   }

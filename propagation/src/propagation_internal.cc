@@ -152,6 +152,22 @@ bool StartObstacleForecast(const StochasticModel& transition,
   return true;
 }
 
+bool FinishObstacleStage(int k, const ObstacleState& mean, const StateMatrix& P,
+                         ObstacleForecast* out, std::string* error) {
+  if (!mean.allFinite() || !P.allFinite()) {
+    return Fail(error, "non-finite obstacle forecast at stage " +
+                           std::to_string(k + 1));
+  }
+  out->means[k + 1] = mean;
+  out->covariances[k + 1] = 0.5 * (P + P.transpose());
+  return true;
+}
+
+bool ObstacleTransitionFailed(int k, std::string* error) {
+  return Fail(error,
+              "obstacle transition failed at stage " + std::to_string(k));
+}
+
 void ResizeOutput(int horizon, int num_obstacles, int num_samples,
                   bool with_sensitivities, bool with_covariance,
                   Propagation* out) {

@@ -207,6 +207,13 @@ bool ValidateProblem(const PropagationProblem& problem,
 bool StartObstacleForecast(const StochasticModel& transition,
                            const ObstacleState& xi0, int horizon,
                            ObstacleForecast* out, std::string* error);
+// The end of forecast stage k: false with a message when the mean or the
+// covariance is not finite, else stored as stage k + 1, the covariance
+// symmetrised against round-off.
+bool FinishObstacleStage(int k, const ObstacleState& mean, const StateMatrix& P,
+                         ObstacleForecast* out, std::string* error);
+// False, with the message that the transition failed at stage k.
+bool ObstacleTransitionFailed(int k, std::string* error);
 
 // Sizes out for K stages, the obstacles and n_samples loss samples;
 // allocates only when a size changes.

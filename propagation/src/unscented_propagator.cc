@@ -183,9 +183,7 @@ class UnscentedPropagator final : public Propagator {
       double var[4];
       if (!transition.Predict(mu.data(), Y.col(0).data(), var, nullptr,
                               nullptr)) {
-        if (error)
-          *error = "obstacle transition failed at stage " + std::to_string(k);
-        return false;
+        return internal::ObstacleTransitionFailed(k, error);
       }
       for (int i = 0; i < 4; ++i) {
         for (int sign = 0; sign < 2; ++sign) {
@@ -195,10 +193,7 @@ class UnscentedPropagator final : public Propagator {
           }
           if (!transition.Predict(x.data(), Y.col(1 + i + 4 * sign).data(),
                                   nullptr, nullptr, nullptr)) {
-            if (error)
-              *error =
-                  "obstacle transition failed at stage " + std::to_string(k);
-            return false;
+            return internal::ObstacleTransitionFailed(k, error);
           }
         }
       }
@@ -210,14 +205,7 @@ class UnscentedPropagator final : public Propagator {
         P += wc[p] * d * d.transpose();
       }
       for (int i = 0; i < 4; ++i) P(i, i) += var[i];
-      if (!m.allFinite() || !P.allFinite()) {
-        if (error)
-          *error =
-              "non-finite obstacle forecast at stage " + std::to_string(k + 1);
-        return false;
-      }
-      out->means[k + 1] = m;
-      out->covariances[k + 1] = 0.5 * (P + P.transpose());
+      if (!internal::FinishObstacleStage(k, m, P, out, error)) return false;
     }
     return true;
   }
