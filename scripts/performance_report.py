@@ -6,8 +6,9 @@
 
 Every figure in the page comes from the benchmark JSON of this run (kept
 beside the page as performance.json); nothing is typed in by hand. Medians
-of --repetitions repetitions are used; the machine is shared, so ratios
-measured in the same run are the meaningful figures.
+of --repetitions repetitions, randomly interleaved across the benchmarks of
+one binary, are used; the machine is shared, so ratios measured in the same
+run are the meaningful figures.
 """
 import argparse
 import json
@@ -18,9 +19,13 @@ import sys
 
 
 def run(binary, filt, min_time, reps):
+    # Repetitions in random interleaving: a slow spell of the shared machine
+    # then falls on repetitions of several benchmarks, not on all of one, and
+    # the medians (and their ratios) move less with it.
     out = subprocess.run(
         [binary, f"--benchmark_filter={filt}", f"--benchmark_min_time={min_time}",
          f"--benchmark_repetitions={reps}", "--benchmark_report_aggregates_only=true",
+         "--benchmark_enable_random_interleaving=true",
          "--benchmark_format=json"], check=True, capture_output=True, text=True).stdout
     return json.loads(out)
 
@@ -78,14 +83,21 @@ def collect(raw, b, args):
     raw["gp"] = run(os.path.join(b, "gp_benchmark"),
                     "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
                     args.min_time, args.repetitions)
+    # The run's own settings, so that a page re-rendered with --from_json
+    # names the command that measured it.
+    raw["options"] = {"build": args.build, "min_time": args.min_time,
+                      "repetitions": args.repetitions}
     with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
         json.dump(raw, f, indent=1)
 
 
 def render(raw, args):
     med = {}
-    for r in raw.values():
-        med.update(medians(r))
+    for key, r in raw.items():
+        if key != "options":
+            med.update(medians(r))
+    opts = raw.get("options", {"build": args.build, "min_time": args.min_time,
+                               "repetitions": args.repetitions})
     # Control steps: the median over the 150 timed steps of the segment (the
     # benchmark's counter, in ms), median over the repetitions.
     step = {}
@@ -146,10 +158,10 @@ def render(raw, args):
         f"run (`{os.path.basename(os.path.splitext(args.out)[0])}.json` beside this page); regenerate, do not edit.",
         f"Machine: {os.cpu_count()} cores, {cpu}; shared with other work while measured,",
         "so the ratios (measured in the same run) mean more than the absolute times.",
-        f"Command: `/usr/bin/python3 scripts/performance_report.py --build {args.build} --min_time {args.min_time} --repetitions {args.repetitions}`",
+        f"Command: `/usr/bin/python3 scripts/performance_report.py --build {opts['build']} --min_time {opts['min_time']} --repetitions {opts['repetitions']}`",
         "(control steps: the median over 150 timed steps of one closed-loop segment, steps 60 to 210 of seed 3,",
         "median over the repetitions; other figures: the mean over a benchmark run's iterations, median over",
-        "repetitions; wall time). The presets solve with `ceres_al` (20 iterations per stage); `@sqp` with 6;",
+        "repetitions; the repetitions of one binary's benchmarks randomly interleaved; wall time). The presets solve with `ceres_al` (20 iterations per stage); `@sqp` with 6;",
         "`@sqp:2` is the real-time iteration, 2 SQP iterations per stage.",
         "",
         "## Targets",
