@@ -394,6 +394,61 @@ TEST_P(PropagatorConformance, RejectsBadInputNamingTheField) {
   EXPECT_NE(error.find("4 -> 4"), std::string::npos) << error;
 }
 
+// An obstacle that moves 0.1 m per step along x with no uncertainty, and
+// whose model breaks once x exceeds 0.25 (from stage 3 on): by failing, or
+// by returning a NaN.
+class BreakingTransition final : public StochasticModel {
+ public:
+  explicit BreakingTransition(bool fail) : fail_(fail) {}
+  int NumInputs() const override { return 4; }
+  int NumOutputs() const override { return 4; }
+  bool Predict(const double* x, double* mean, double* variance,
+               double* mean_jacobian,
+               double* variance_jacobian) const override {
+    const bool broken = x[0] > 0.25;
+    if (broken && fail_) return false;
+    for (int i = 0; i < 4; ++i) {
+      if (mean) mean[i] = x[i] + (i == 0 ? 0.1 : 0.0);
+      if (variance) variance[i] = 0.0;
+    }
+    if (broken && mean) mean[1] = std::nan("");
+    for (int i = 0; i < 16; ++i) {
+      if (mean_jacobian) mean_jacobian[i] = i % 5 == 0 ? 1.0 : 0.0;
+      if (variance_jacobian) variance_jacobian[i] = 0.0;
+    }
+    return true;
+  }
+
+ private:
+  bool fail_;
+};
+
+TEST_P(PropagatorConformance,
+       ReportsTheStageAtWhichTheObstacleForecastBreaksDown) {
+  auto prop = Create(GetParam());
+  std::string error;
+  ObstacleForecast fc;
+  EXPECT_FALSE(prop->ForecastObstacle(BreakingTransition(true),
+                                      ObstacleState::Zero(), 8, &fc, &error));
+  EXPECT_NE(error.find("obstacle transition failed at stage 3"),
+            std::string::npos)
+      << error;
+  error.clear();
+  EXPECT_FALSE(prop->ForecastObstacle(BreakingTransition(false),
+                                      ObstacleState::Zero(), 8, &fc, &error));
+  EXPECT_NE(error.find("non-finite obstacle forecast at stage 4"),
+            std::string::npos)
+      << error;
+  // Before the model breaks, the forecast is the certain path.
+  ASSERT_TRUE(prop->ForecastObstacle(BreakingTransition(true),
+                                     ObstacleState::Zero(), 3, &fc, &error))
+      << error;
+  for (int k = 0; k <= 3; ++k) {
+    EXPECT_NEAR(fc.means[k](0), 0.1 * k, 1e-12) << "stage " << k;
+    EXPECT_NEAR(fc.covariances[k].norm(), 0.0, 1e-12) << "stage " << k;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Registered, PropagatorConformance,
                          ::testing::ValuesIn(PropagatorNames()),
                          [](const ::testing::TestParamInfo<std::string>& i) {
