@@ -7,12 +7,14 @@ namespace {
 
 // The batch's exponential: the table's on eight lanes, the kernel vector's
 // on four (AVX2 has no lane permutation of four doubles by index).
-template <int W, typename B, int P>
+template <int W, int P>
 RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
+  typedef typename Lanes<W>::V V;
+  typedef typename Lanes<W>::B B;
   if constexpr (W == 8) {
-    ExpRangeMany<Double8, Bits8, P, true, 4>(v);
+    ExpRangeMany<V, B, P, true, 4>(v);
   } else {
-    ExpKernelRangeMany<typename Lanes<W>::V, B, P, kInOneRegister<W>>(v);
+    ExpKernelRangeMany<V, B, P, kInOneRegister<W>>(v);
   }
 }
 
@@ -23,7 +25,6 @@ template <int W, int P, int R>
 RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
                                int i0, double* kr) {
   typedef typename Lanes<W>::V V;
-  typedef typename Lanes<W>::B B;
   V r2[R][P] = {};
   for (int j = 0; j < a.d; ++j) {
     V q[P];
@@ -50,8 +51,8 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
   constexpr int kMaxGroup = W == 8 ? 8 : 4;
   constexpr int kGroup = kCount < kMaxGroup ? kCount : kMaxGroup;
   constexpr int kWhole = kCount - kCount % kGroup;
-  for (int e = 0; e < kWhole; e += kGroup) Exp<W, B, kGroup>(flat + e);
-  if constexpr (kWhole < kCount) Exp<W, B, kCount - kWhole>(flat + kWhole);
+  for (int e = 0; e < kWhole; e += kGroup) Exp<W, kGroup>(flat + e);
+  if constexpr (kWhole < kCount) Exp<W, kCount - kWhole>(flat + kWhole);
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < P; ++p) {
       *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = a.sf2 * r2[r][p];
