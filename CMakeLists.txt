@@ -43,9 +43,14 @@ set(RISKMPC_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # at run time (learning/src/rbf_wide.cc, batch_predict.cc).
 if(RISKMPC_NATIVE_ARCH)
   include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag("-march=native -mno-avx512f" RISKMPC_HAS_MARCH_NATIVE)
+  # The tuning is fixed: GCC's decides where multiply-adds are fused (for Zen
+  # it avoids chains of them), and so the rounding. With -march=native alone,
+  # the tuning follows the building CPU, and the same source built on two
+  # CPUs gave two different closed loops (-mtune=generic against znver3).
+  check_cxx_compiler_flag("-march=native -mno-avx512f -mtune=znver3"
+                          RISKMPC_HAS_MARCH_NATIVE)
   if(RISKMPC_HAS_MARCH_NATIVE)
-    add_compile_options(-march=native -mno-avx512f)
+    add_compile_options(-march=native -mno-avx512f -mtune=znver3)
     # The tests copy small fixed-size vectors (Vector2d) into dynamic ones,
     # and GCC 12 then warns about the AVX branch of Eigen's copy loop that
     # such sizes never take.

@@ -1,6 +1,7 @@
 riskmpc_add_module(core
   SOURCES
     src/closed_loop.cc
+    src/eigen_blocking.cc
     src/geometry.cc
     src/kinematic_bicycle.cc
     src/path_follower.cc

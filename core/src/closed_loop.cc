@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "riskmpc/core/eigen_blocking.h"
 #include "riskmpc/core/reference_path.h"
 #include "riskmpc/core/simulator.h"
 
@@ -80,6 +81,9 @@ std::string RunMetrics::Summary() const {
 }
 
 namespace {
+
+// Eigen's product blocking fixed before main (riskmpc/core/eigen_blocking.h).
+[[maybe_unused]] const bool kEigenBlockingPinned = PinEigenBlocking();
 
 nlohmann::json StateJson(const Eigen::Vector4d& x) {
   return {x[0], x[1], x[2], x[3]};

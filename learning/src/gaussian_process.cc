@@ -7,6 +7,7 @@
 
 #include "batch_internal.h"
 #include "rbf_internal.h"
+#include "riskmpc/core/eigen_blocking.h"
 #include "triangular_internal.h"
 
 namespace riskmpc {
@@ -17,6 +18,9 @@ namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
 constexpr int kMaxInputDim = 64;  // stack buffers in Predict and Slide
+
+// Eigen's product blocking fixed before main (riskmpc/core/eigen_blocking.h).
+[[maybe_unused]] const bool kEigenBlockingPinned = PinEigenBlocking();
 
 // Kernel matrix of points (d x n, divided by lengthscales) without noise.
 void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {

@@ -5,12 +5,16 @@
 #include <mutex>
 
 #include "builtin_nlp_solvers.h"
+#include "riskmpc/core/eigen_blocking.h"
 #include "riskmpc/core/registry.h"
 
 namespace riskmpc {
 namespace {
 
 using SolverRegistry = Registry<NlpSolver, NlpSolverOptions>;
+
+// Eigen's product blocking fixed before main (riskmpc/core/eigen_blocking.h).
+[[maybe_unused]] const bool kEigenBlockingPinned = PinEigenBlocking();
 
 void RegisterBuiltins() {
   static std::once_flag once;

@@ -1,4 +1,4 @@
-set(RISKMPC_RELIABILITY_SOURCES reliability_test.cc)
+set(RISKMPC_RELIABILITY_SOURCES reliability_test.cc eigen_blocking_test.cc)
 set(RISKMPC_RELIABILITY_DEPS riskmpc::solvers)
 if(BUILD_BENCHMARKS)
   # The ablation runner's inputs (riskmpc_ablation is defined in bench/).
