@@ -83,18 +83,69 @@ def collect(raw, b, args):
     raw["gp"] = run(os.path.join(b, "gp_benchmark"),
                     "BM_GpPredictJacobians|BM_GpWindowUpdate|BM_SparseGpPredictJacobians|BM_GpResidualModelPredict",
                     args.min_time, args.repetitions)
-    # The run's own settings, so that a page re-rendered with --from_json
-    # names the command that measured it.
+    # The run's own settings and machine, so that a page re-rendered with
+    # --from_json names the command and the CPU that measured it.
     raw["options"] = {"build": args.build, "min_time": args.min_time,
                       "repetitions": args.repetitions}
+    raw["machine"] = machine_info()
     with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
         json.dump(raw, f, indent=1)
+
+
+def machine_info():
+    """The CPU's model, vector extensions and caches (Linux), for the page."""
+    info = {"cores": os.cpu_count(),
+            "model": platform.processor() or platform.machine()}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                key, value = key.strip(), value.strip()
+                if key == "model name":
+                    info["model"] = value
+                elif key == "cpu family":
+                    info["family"] = value
+                elif key == "model":
+                    info["model_number"] = value
+                elif key == "flags":
+                    flags = set(value.split())
+                    info["vector"] = ("AVX-512" if "avx512f" in flags else
+                                      "AVX2 and FMA, no AVX-512" if "avx2" in flags
+                                      else "no AVX2")
+                    break
+    except OSError:
+        pass
+    caches = []
+    base = "/sys/devices/system/cpu/cpu0/cache"
+    for index in sorted(os.listdir(base)) if os.path.isdir(base) else []:
+        try:
+            with open(os.path.join(base, index, "level")) as f:
+                level = f.read().strip()
+            with open(os.path.join(base, index, "type")) as f:
+                kind = f.read().strip()
+            with open(os.path.join(base, index, "size")) as f:
+                size = f.read().strip()
+        except OSError:
+            continue
+        if kind != "Instruction":
+            caches.append(f"L{level} {'data ' if kind == 'Data' else ''}{size}")
+    info["caches"] = ", ".join(caches)
+    return info
+
+
+def machine_line(raw):
+    m = raw.get("machine")
+    if not m:  # pages measured before the machine was recorded
+        return "2 cores, AMD EPYC (model not recorded)"
+    detail = [f"family {m['family']} model {m['model_number']}"] if "family" in m else []
+    detail += [m[k] for k in ("vector", "caches") if m.get(k)]
+    return f"{m['cores']} cores, {m['model']} ({'; '.join(detail)})"
 
 
 def render(raw, args):
     med = {}
     for key, r in raw.items():
-        if key != "options":
+        if key not in ("options", "machine"):
             med.update(medians(r))
     opts = raw.get("options", {"build": args.build, "min_time": args.min_time,
                                "repetitions": args.repetitions})
@@ -142,21 +193,12 @@ def render(raw, args):
     sparse = g("BM_SparseGpPredictJacobians/m:50")
     exact50 = g("BM_GpPredictJacobians/M:50")
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
     lines = [
         "# Performance",
         "",
         "Written by `scripts/performance_report.py` from the benchmark JSON of one",
         f"run (`{os.path.basename(os.path.splitext(args.out)[0])}.json` beside this page); regenerate, do not edit.",
-        f"Machine: {os.cpu_count()} cores, {cpu}; shared with other work while measured,",
+        f"Machine: {machine_line(raw)}; shared with other work while measured,",
         "so the ratios (measured in the same run) mean more than the absolute times.",
         f"Command: `/usr/bin/python3 scripts/performance_report.py --build {opts['build']} --min_time {opts['min_time']} --repetitions {opts['repetitions']}`",
         "(control steps: the median over 150 timed steps of one closed-loop segment, steps 60 to 210 of seed 3,",
