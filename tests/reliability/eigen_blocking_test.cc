@@ -18,8 +18,8 @@ TEST(EigenBlocking, IsPinnedBeforeMainWhateverTheCpusCaches) {
 
 TEST(EigenBlocking, SplitsTheProductsOfTheControlStepTheSameWayEverywhere) {
   // The depth of a product's blocks follows from L1 alone. With the pinned
-  // 48 KiB a depth of 300 stays one block; with a 32 KiB L1 Eigen would
-  // split it in two.
+  // 48 KiB a depth of 300 stays one block; with a 32 KiB L1, code built
+  // for AVX2 would split it in two.
   Eigen::Index kc = 300, mc = 60, nc = 60;
   Eigen::internal::computeProductBlockingSizes<double, double>(kc, mc, nc,
                                                                Eigen::Index{1});

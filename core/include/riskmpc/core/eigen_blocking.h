@@ -6,15 +6,16 @@
 // from the L1 cache that it reads off the CPU. Another split sums in another
 // order: two CPUs with different L1 caches round differently, and the closed
 // loop amplifies the difference. Built for AVX2, Eigen splits products deeper
-// than 248 with a 32 KiB L1 cache and deeper than 376 with 48 KiB, and the
-// MPC's solves have products in between.
+// than 248 with a 32 KiB L1 cache and deeper than 376 with 48 KiB; the
+// closed loop's solves have products whose split differs between the two.
 // riskmpc therefore sets Eigen's cache sizes once, during static
 // initialisation of its core, learning and solvers libraries (before main,
-// before any thread), to the values below. The setting is one object for
-// riskmpc's libraries and the program that links them (a unique symbol), so
-// the program's own Eigen products follow it too. Ceres' shared library has
-// a private copy, which riskmpc cannot reach: built for SSE2, it splits only
-// products deeper than 504 with a 32 KiB L1 cache (760 with 48 KiB).
+// before any thread), to the values below. The setting is one object in the
+// program (a unique symbol): riskmpc's code, Ceres (Debian's CMake package
+// links its static library, built for SSE2: it splits products deeper than
+// 504 with a 32 KiB L1 and 760 with 48 KiB) and the program's own Eigen
+// products all follow it. A Ceres shared library keeps a private copy, which
+// riskmpc cannot reach.
 //
 //   riskmpc::PinEigenBlocking();  // idempotent; riskmpc's libraries call it
 //   assert(Eigen::l1CacheSize() == riskmpc::kPinnedEigenL1CacheSize);
