@@ -203,6 +203,24 @@ BENCHMARK(BM_GpPredictBatch)
     ->ArgsProduct({{50}, {1, 13, 100, 1000}})
     ->Unit(benchmark::kMicrosecond);
 
+// The batch's mean alone: the kernel rows and the dot products, without the
+// variance's triangular solves (the split of BM_GpPredictBatch's time).
+void BM_GpBatchMeanOnly(benchmark::State& state) {
+  const int m = static_cast<int>(state.range(0));
+  const int b = static_cast<int>(state.range(1));
+  const Matrix x = Inputs(m), y = Targets(x), q = Queries(b);
+  GaussianProcess gp(RawOptions());
+  gp.Fit(x, y, {Hyper()}, nullptr);
+  Matrix mean;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(gp.PredictBatch(q, &mean, nullptr));
+  }
+}
+BENCHMARK(BM_GpBatchMeanOnly)
+    ->ArgNames({"M", "B"})
+    ->ArgsProduct({{50}, {100}})
+    ->Unit(benchmark::kMicrosecond);
+
 // The same batch one point at a time with the allocation-free Predict.
 void BM_GpPredictBatchPointwise(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0));

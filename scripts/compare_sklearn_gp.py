@@ -62,7 +62,7 @@ def time_sklearn(gp, xq, min_seconds):
 def time_riskmpc(binary, min_time):
     """Smallest CPU time of 3 repetitions per benchmark, in microseconds."""
     out = subprocess.run(
-        [binary, "--benchmark_filter=BM_GpPredictBatch",
+        [binary, "--benchmark_filter=^BM_GpPredictBatch(Pointwise)?/",
          "--benchmark_format=json", "--benchmark_repetitions=3",
          f"--benchmark_min_time={min_time}"],
         check=True, capture_output=True, text=True).stdout
