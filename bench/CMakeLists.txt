@@ -33,6 +33,25 @@ target_link_libraries(ablation PRIVATE riskmpc_ablation)
 target_compile_options(ablation PRIVATE ${RISKMPC_WARNINGS})
 install(TARGETS ablation RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# The published closed-loop results (docs/data/, Table I) are reproduced to
+# the bit by the build that computed them: GCC 12 in Release for AVX2 and FMA
+# (docs/reliability.md, "Across CPUs"). A change that moves any rounding in
+# the closed loop fails this test until docs/data and the tables built on it
+# are regenerated.
+find_program(RISKMPC_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(BUILD_TESTING AND RISKMPC_SYSTEM_PYTHON3 AND RISKMPC_HAS_MARCH_NATIVE
+   AND NOT RISKMPC_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release"
+   AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_test(NAME published_results_reproduce
+           COMMAND ${RISKMPC_SYSTEM_PYTHON3}
+                   ${PROJECT_SOURCE_DIR}/scripts/check_published.py
+                   --ablation $<TARGET_FILE:ablation>
+                   --methods vanilla-mpc,dr-ut-mpc --seeds 1)
+  set_tests_properties(published_results_reproduce PROPERTIES LABELS bench)
+endif()
+
 # Soak run of the closed loop (scripts/soak.sh): NaN, fallback accounting and
 # memory growth over at least 20,000 control steps.
 add_executable(soak soak.cc)

@@ -26,10 +26,12 @@
 
 namespace riskmpc {
 
-// The sizes of the CPU on which riskmpc's published results were computed
-// (L1 48 KiB, L2 1 MiB; Eigen read 256 MiB of L3 there). Only L1 changes
-// values: it sets the depth of the product blocks. The others change only how
-// rows and columns are grouped.
+// L1 48 KiB and L2 1 MiB: the caches of the CPU that computed riskmpc's
+// published results. Only L1 changes values (it sets the depth of the
+// product blocks; L2 and L3 only group rows and columns). With these three
+// (L3: what Eigen reads on an AMD Zen 3), a Zen 3, whose L1 and L2 are
+// smaller, reproduced the published 20-seed ablation to the bit
+// (docs/reliability.md, "Across CPUs").
 constexpr std::ptrdiff_t kPinnedEigenL1CacheSize = 48 * 1024;
 constexpr std::ptrdiff_t kPinnedEigenL2CacheSize = 1024 * 1024;
 constexpr std::ptrdiff_t kPinnedEigenL3CacheSize = 256 * 1024 * 1024;
