@@ -136,7 +136,7 @@ def machine_info():
 def machine_line(raw):
     m = raw.get("machine")
     if not m:  # pages measured before the machine was recorded
-        return "2 cores, AMD EPYC (model not recorded)"
+        return "not recorded in the JSON"
     detail = [f"family {m['family']} model {m['model_number']}"] if "family" in m else []
     detail += [m[k] for k in ("vector", "caches") if m.get(k)]
     return f"{m['cores']} cores, {m['model']} ({'; '.join(detail)})"

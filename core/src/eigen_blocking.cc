@@ -14,8 +14,4 @@ bool PinEigenBlocking() {
   return true;
 }
 
-namespace {
-[[maybe_unused]] const bool kEigenBlockingPinned = PinEigenBlocking();
-}  // namespace
-
 }  // namespace riskmpc
