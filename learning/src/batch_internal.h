@@ -7,9 +7,9 @@
 // is a scalar broadcast against all inputs at once, and the substitution's
 // partial sums stay in registers. Where the CPU has AVX-512 (checked at run
 // time), the chunk runs on eight-lane vectors; otherwise on four. Its values
-// agree with Predict's to a few ulp, not bit for bit: on eight lanes its
-// exponential takes the table variant of the kernel's (ExpRangeMany), and its
-// distances are fused.
+// agree with Predict's to a few ulp, not bit for bit: its exponentials use
+// tables (of sixteen on eight lanes, of four on four lanes with AVX2) and
+// lower degrees than the kernel vector's, and its distances are fused.
 //
 //   internal::BatchChunkArgs args = ...;  // one GP block
 //   internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, BestBatchIsa(),

@@ -1,12 +1,19 @@
+#include <algorithm>
+
 #include "batch_internal.h"
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "rbf_internal.h"
 
 namespace riskmpc {
 namespace internal {
 namespace {
 
-// The batch's exponential: the table's on eight lanes, the kernel vector's
-// on four (AVX2 has no lane permutation of four doubles by index).
+// The exponential of KernelRows: the table's on eight lanes; on four, where
+// the build has no AVX2 (else KernelFour takes over), the kernel vector's.
 template <int W, int P>
 RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
   typedef typename Lanes<W>::V V;
@@ -17,6 +24,163 @@ RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
     ExpKernelRangeMany<V, B, P, kInOneRegister<W>>(v);
   }
 }
+
+#if defined(__AVX2__)
+#define RISKMPC_BATCH_FOUR_TABLE 1
+// v_a <- sf2 exp(-v_a / 2) for the squared distances v_a >= 0 of the P
+// vectors, exactly 0 past kFarSquared: the batch's kernel values on four
+// lanes. Against ExpRangeMany it issues fewer multiply-adds, which bound the
+// batch:
+// - it takes x = |q - p|^2 itself and works with s = -2 r instead of r: the
+//   kernel's -1/2 goes into the constants (the coefficient of s^k is
+//   (-1/2)^k / k!, a power of two times 1/k!, no extra rounding), and s =
+//   x + n ln2 / 2 comes out of the same two Cody and Waite multiply-adds;
+// - n = round(4 y / ln 2) for y = -x / 2, and 2^(n/4) = 2^m 2^(j/4) with
+//   j = n mod 4 from a table of four (two in-lane permutations and a blend:
+//   AVX2 permutes four doubles across lanes only by a constant), so
+//   |r| <= ln 2 / 8 and degree 9 (truncation below 7e-18) instead of 13;
+// - the table holds sf2 2^(j/4) (t01, t23: see KernelFour), so the signal
+//   variance costs no multiply of its own.
+template <int P>
+RISKMPC_INLINE void KernelExpFour(Double4* v, const Double4& t01,
+                                  const Double4& t23) {
+  constexpr double kScale = -2.0 * 1.4426950408889634;         // 4 log2(e) / -2
+  constexpr double kShift = 6755399441055744.0;                // 1.5 * 2^52
+  constexpr double kLn2Hi = 0.5 * 6.93147180369123816490e-01;  // 2 ln2 / 4
+  constexpr double kLn2Lo = 0.5 * 1.90821492927058770002e-10;
+  constexpr int kDegree = 9;
+  // b[kDegree - k] = (-1/2)^k / k!: Horner's order.
+  constexpr std::array<double, kDegree + 1> b = [] {
+    std::array<double, kDegree + 1> c{};
+    double factorial = 1.0, half = 1.0;
+    for (int k = 0; k <= kDegree; ++k) {
+      if (k > 0) {
+        factorial *= k;
+        half *= -0.5;
+      }
+      c[kDegree - k] = half / factorial;
+    }
+    return c;
+  }();
+  Bits4 keep[P];
+  Double4 kd[P], sr[P], e[P];
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) {
+    Double4 x = v[a];
+    keep[a] = (Bits4)(x <= kFarSquared);
+    x = x <= kFarSquared ? x : kFarSquared;
+    kd[a] = x * kScale + kShift;  // n in the low mantissa bits
+    const Double4 n = kd[a] - kShift;
+    sr[a] = x + n * kLn2Hi;
+    sr[a] = sr[a] + n * kLn2Lo;
+    e[a] = sr[a] * b[0] + b[1];
+  }
+#pragma GCC unroll 10
+  for (int k = 2; k <= kDegree; ++k) {
+#pragma GCC unroll 8
+    for (int a = 0; a < P; ++a) e[a] = e[a] * sr[a] + b[k];
+  }
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) {
+    const Bits4 bits = (Bits4)kd[a];
+    // vpermilpd picks by bit 1 of each control, blendv by the sign bit.
+    const __m256i pick = (__m256i)(bits << 1);
+    const __m256d lo = _mm256_permutevar_pd((__m256d)t01, pick);
+    const __m256d hi = _mm256_permutevar_pd((__m256d)t23, pick);
+    const Double4 t = (Double4)_mm256_blendv_pd(lo, hi, (__m256d)(bits << 62));
+    // 2^m into the exponent field, m = floor(n / 4) from kd's bits (see
+    // KernelFour for why the sum stays a normal number).
+    const Double4 scale = (Double4)((Bits4)t + ((bits >> 2) << 52));
+    v[a] = (Double4)((Bits4)(e[a] * scale) & keep[a]);
+  }
+}
+
+// Squared distances for rows i0 .. i0 + R - 1 of the chunk's first P
+// vectors into kr, each input vector loaded once for all R rows.
+template <int P, int R>
+RISKMPC_INLINE void DistanceRowsFour(const BatchChunkArgs& a, const double* qz,
+                                     int i0, double* kr) {
+  Double4 r2[R][P] = {};
+  for (int j = 0; j < a.d; ++j) {
+    Double4 q[P];
+#pragma GCC unroll 4
+    for (int p = 0; p < P; ++p) q[p] = *FourAt(qz + j * kBatchLanes + 4 * p);
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      const double pij = a.points[j * a.pld + i0 + r];
+#pragma GCC unroll 4
+      for (int p = 0; p < P; ++p) {
+        const Double4 diff = q[p] - pij;
+        r2[r][p] += diff * diff;
+      }
+    }
+  }
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+#pragma GCC unroll 4
+    for (int p = 0; p < P; ++p) {
+      *FourAt(kr + (i0 + r) * kBatchLanes + 4 * p) = r2[r][p];
+    }
+  }
+}
+
+// The kernel rows of a chunk on four lanes: first the squared distances of
+// every row into kr, then their kernel values four vectors at a time, whose
+// polynomial chains interleave. In a pass of their own the chains have the
+// registers to themselves. Not inlined: in one function with the
+// substitution, GCC's register allocation for the one part changed with
+// the other, once to storing every loaded v_j of the substitution again
+// (1.3 times the batch's time).
+template <int P>
+__attribute__((noinline)) void KernelFour(const BatchChunkArgs& a,
+                                          const double* qz, double* kr) {
+  constexpr int kRows = 8 / P;
+  const int whole_rows = a.n - a.n % kRows;
+  for (int i = 0; i < whole_rows; i += kRows) {
+    DistanceRowsFour<P, kRows>(a, qz, i, kr);
+  }
+  for (int i = whole_rows; i < a.n; ++i) DistanceRowsFour<P, 1>(a, qz, i, kr);
+  // The table's entries times sf2, when 2^m sf2 2^(j/4) is a normal number
+  // for every m the range allows (m >= -866: sf2 >= 2^-150); otherwise the
+  // bare table and a multiply after.
+  const bool folded = a.sf2 >= 0x1p-150 && a.sf2 <= 0x1p1000;
+  const double f = folded ? a.sf2 : 1.0;
+  const Double4 t01 =
+      Double4{1.0, 1.1892071150027210667, 1.0, 1.1892071150027210667} *
+      f;  // 2^0, 2^(1/4)
+  const Double4 t23 = Double4{1.4142135623730950488, 1.6817928305074290861,
+                              1.4142135623730950488, 1.6817928305074290861} *
+                      f;  // 2^(1/2), 2^(3/4)
+  const double after = folded ? 1.0 : a.sf2;
+  constexpr int kGroupRows = 4 / P > 0 ? 4 / P : 1;
+  for (int i = 0; i < a.n; i += kGroupRows) {
+    const int rows = std::min(kGroupRows, a.n - i);
+    Double4 e[kGroupRows * P];
+    if (rows == kGroupRows) {
+#pragma GCC unroll 4
+      for (int v = 0; v < kGroupRows * P; ++v) {
+        e[v] = *FourAt(kr + (i + v / P) * kBatchLanes + 4 * (v % P));
+      }
+      KernelExpFour<kGroupRows * P>(e, t01, t23);
+    } else {
+      // The last rows one at a time.
+      for (int r = 0; r < rows; ++r) {
+#pragma GCC unroll 4
+        for (int p = 0; p < P; ++p) {
+          e[r * P + p] = *FourAt(kr + (i + r) * kBatchLanes + 4 * p);
+        }
+        KernelExpFour<P>(e + r * P, t01, t23);
+      }
+    }
+    for (int v = 0; v < rows * P; ++v) {
+      *FourAt(kr + (i + v / P) * kBatchLanes + 4 * (v % P)) =
+          folded ? e[v] : e[v] * after;
+    }
+  }
+}
+#else
+#define RISKMPC_BATCH_FOUR_TABLE 0
+#endif
 
 // Kernel rows i0 .. i0 + R - 1 for the first P vectors of W lanes of the
 // chunk: their R x P exponentials are independent, so they overlap in the
@@ -140,11 +304,17 @@ RISKMPC_INLINE void PredictChunkOf(const BatchChunkArgs& a, const double* qz,
   // busy and leave registers for the operands.
   constexpr int kRows = 8 / P;
   const int n = a.n;
-  const int blocked = n - n % kRows;
-  for (int i = 0; i < blocked; i += kRows) {
-    KernelRows<W, P, kRows>(a, qz, i, kr);
+  if constexpr (W == 4 && RISKMPC_BATCH_FOUR_TABLE) {
+#if RISKMPC_BATCH_FOUR_TABLE
+    KernelFour<P>(a, qz, kr);
+#endif
+  } else {
+    const int blocked = n - n % kRows;
+    for (int i = 0; i < blocked; i += kRows) {
+      KernelRows<W, P, kRows>(a, qz, i, kr);
+    }
+    LastKernelRows<W, P, kRows - 1>(a, qz, blocked, n - blocked, kr);
   }
-  LastKernelRows<W, P, kRows - 1>(a, qz, blocked, n - blocked, kr);
   for (int o = 0; o < a.num_alpha; ++o) {
     const double* alpha = a.alpha + o * a.ald;
     // Eight partial sums: fewer would be chains of dependent multiply-adds.

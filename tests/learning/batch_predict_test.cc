@@ -113,11 +113,14 @@ TEST(
 
 // Without the variance the chunk leaves k* in its scratch: every kernel
 // value within a few ulp of sf2 exp(-r^2 / 2) down to exp(-590), and exactly
-// zero past the far cutoff (r^2 > 1200).
-TEST(BatchPredict,
-     KernelValuesFollowTheExponentialOverItsRangeAndVanishPastIt) {
+// zero past the far cutoff (r^2 > 1200). For signal variances in and out of
+// the range where the four-lane kernel folds sf2 into its table (2^-150 to
+// 2^1000).
+class BatchKernelValues : public ::testing::TestWithParam<double> {};
+
+TEST_P(BatchKernelValues, FollowTheExponentialOverItsRangeAndVanishPastIt) {
   const int n = 37, d = 2;
-  const double sf2 = 1.3;
+  const double sf2 = GetParam();
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::MatrixXd points(n, d);
@@ -158,6 +161,9 @@ TEST(BatchPredict,
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(SignalVariances, BatchKernelValues,
+                         ::testing::Values(1.3, 1e-60, 1e300, 1e305));
 
 // Exact arguments (q = k / 64, so q^2 / 2 is a double and no distance is
 // rounded): each kernel value within 2.5 ulp of exp(-q^2 / 2) in long
