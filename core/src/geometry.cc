@@ -53,6 +53,28 @@ Polyline::Polyline(std::vector<Point2> points) {
   for (size_t i = 1; i < points_.size(); ++i) {
     cumulative_[i] = cumulative_[i - 1] + (points_[i] - points_[i - 1]).norm();
   }
+  // The first and the last segment in blocks of their own (they extend
+  // beyond the ends, so their blocks are never skipped), the others in
+  // blocks of kBlockSegments.
+  const int segments = static_cast<int>(points_.size()) - 1;
+  for (int first = 0; first < segments;) {
+    Block b;
+    b.first = first;
+    b.last = first == 0 || first == segments - 1
+                 ? first + 1
+                 : std::min(segments - 1, first + kBlockSegments);
+    first = b.last;
+    Point2 lo = points_[b.first], hi = points_[b.first];
+    for (int v = b.first; v <= b.last; ++v) {
+      lo = lo.cwiseMin(points_[v]);
+      hi = hi.cwiseMax(points_[v]);
+    }
+    b.center = 0.5 * (lo + hi);
+    for (int v = b.first; v <= b.last; ++v) {
+      b.radius = std::max(b.radius, (points_[v] - b.center).norm());
+    }
+    blocks_.push_back(b);
+  }
 }
 
 int Polyline::SegmentAt(double s) const {
@@ -85,31 +107,92 @@ Polyline::Projection Polyline::Project(const Point2& p) const {
                      std::numeric_limits<double>::infinity());
 }
 
+double Polyline::SegmentProjection(const Point2& p, int i,
+                                   Projection* out) const {
+  const int n = static_cast<int>(points_.size());
+  const Point2 a = points_[i];
+  const Point2 ab = points_[i + 1] - a;
+  const double seg = cumulative_[i + 1] - cumulative_[i];
+  double t = ab.dot(p - a) / (seg * seg);
+  // The first and last segments extend beyond the ends.
+  const double lo = (i == 0) ? -std::numeric_limits<double>::infinity() : 0.0;
+  const double hi =
+      (i + 2 == n) ? std::numeric_limits<double>::infinity() : 1.0;
+  t = std::clamp(t, lo, hi);
+  const Point2 q = a + t * ab;
+  const double d2 = (p - q).squaredNorm();
+  if (out != nullptr) {
+    out->s = cumulative_[i] + t * seg;
+    out->point = q;
+    const Point2 u = ab / seg;
+    const Point2 r = p - q;
+    out->lateral = u.x() * r.y() - u.y() * r.x();
+  }
+  return d2;
+}
+
+double Polyline::BlockLowerBound(const Point2& p, const Block& b,
+                                 bool ends_too) const {
+  const int segments = static_cast<int>(points_.size()) - 1;
+  if (!ends_too && (b.first == 0 || b.last == segments)) return 0.0;
+  // Each segment lies in the block's disc, so its true distance from p is
+  // at least |p - c| - R. The slack, 1e-9 of the magnitudes involved, is far
+  // more than the rounding of the projected point and of these operations
+  // (a few 1e-16 of them), so a segment whose computed squared distance
+  // could be below the bound is never skipped.
+  const double dc = (p - b.center).norm();
+  const double slack = 1e-9 * (1.0 + b.center.norm() + b.radius + dc);
+  const double gap = dc - b.radius - slack;
+  return gap > 0.0 ? gap * gap : 0.0;  // NaN p: 0, nothing skipped
+}
+
 Polyline::Projection Polyline::ProjectNear(const Point2& p, double s_min,
                                            double s_max) const {
   Projection best;
+  const auto outside = [&](int first, int last) {
+    return cumulative_[last] < s_min || cumulative_[first] > s_max;
+  };
+  // An upper bound on the nearest squared distance, from the block that
+  // looks nearest, so that the scan below can skip far blocks from its
+  // start. Only segments inside [s_min, s_max] count.
+  double bound = std::numeric_limits<double>::infinity();
+  int nearest = -1;
+  double nearest_lb = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < static_cast<int>(blocks_.size()); ++k) {
+    const Block& b = blocks_[k];
+    if (outside(b.first, b.last)) continue;
+    // The end blocks by their discs too: any block's segments give a true
+    // bound, and the end segments' extensions would otherwise make the
+    // first block look nearest to every point.
+    const double lb = BlockLowerBound(p, b, /*ends_too=*/true);
+    if (nearest < 0 || lb < nearest_lb) {
+      nearest = k;
+      nearest_lb = lb;
+    }
+  }
+  if (nearest >= 0) {
+    for (int i = blocks_[nearest].first; i < blocks_[nearest].last; ++i) {
+      if (outside(i, i + 1)) continue;
+      bound = std::min(bound, SegmentProjection(p, i, nullptr));
+    }
+  }
+  // Every segment in order, as a plain scan would, less the blocks whose
+  // bound exceeds the nearest distance: none of their segments can be the
+  // first nearest one.
   double best_d2 = std::numeric_limits<double>::infinity();
-  const int n = static_cast<int>(points_.size());
-  for (int i = 0; i + 1 < n; ++i) {
-    if (cumulative_[i + 1] < s_min || cumulative_[i] > s_max) continue;
-    const Point2 a = points_[i];
-    const Point2 ab = points_[i + 1] - a;
-    const double seg = cumulative_[i + 1] - cumulative_[i];
-    double t = ab.dot(p - a) / (seg * seg);
-    // The first and last segments extend beyond the ends.
-    const double lo = (i == 0) ? -std::numeric_limits<double>::infinity() : 0.0;
-    const double hi =
-        (i + 2 == n) ? std::numeric_limits<double>::infinity() : 1.0;
-    t = std::clamp(t, lo, hi);
-    const Point2 q = a + t * ab;
-    const double d2 = (p - q).squaredNorm();
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best.s = cumulative_[i] + t * seg;
-      best.point = q;
-      const Point2 u = ab / seg;
-      const Point2 r = p - q;
-      best.lateral = u.x() * r.y() - u.y() * r.x();
+  for (const Block& b : blocks_) {
+    if (outside(b.first, b.last)) continue;
+    if (BlockLowerBound(p, b, /*ends_too=*/false) > std::min(bound, best_d2)) {
+      continue;
+    }
+    for (int i = b.first; i < b.last; ++i) {
+      if (outside(i, i + 1)) continue;
+      Projection candidate;
+      const double d2 = SegmentProjection(p, i, &candidate);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = candidate;
+      }
     }
   }
   return best;

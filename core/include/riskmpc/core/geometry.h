@@ -56,6 +56,9 @@ class Polyline {
     double lateral = 0.0;  // signed offset, positive to the left
     Point2 point = Point2::Zero();
   };
+  // The nearest point over all segments (the first segment among equally
+  // near ones). Blocks of segments too far to hold it are skipped, with a
+  // margin that keeps the result equal to a scan of every segment.
   Projection Project(const Point2& p) const;
   // Projection restricted to arc lengths in [s_min, s_max]: keeps the search
   // local on paths that come back near themselves.
@@ -65,9 +68,26 @@ class Polyline {
   std::vector<Point2> Resample(double spacing) const;
 
  private:
+  // Segments first .. last - 1 within radius of center (every vertex is).
+  // The first and the last segment, which extend beyond the ends, have
+  // blocks of their own, never skipped.
+  struct Block {
+    Point2 center = Point2::Zero();
+    double radius = 0.0;
+    int first = 0;
+    int last = 0;
+  };
+  static constexpr int kBlockSegments = 32;
   int SegmentAt(double s) const;
+  // Squared distance from p to segment i, and the projection onto it.
+  double SegmentProjection(const Point2& p, int i, Projection* out) const;
+  // A lower bound on the squared distance from p to any segment of block b
+  // that SegmentProjection would compute: from the block's disc, and 0 for
+  // the end blocks unless ends_too (then only a guide, not a bound).
+  double BlockLowerBound(const Point2& p, const Block& b, bool ends_too) const;
   std::vector<Point2> points_;
   std::vector<double> cumulative_;
+  std::vector<Block> blocks_;
 };
 
 }  // namespace riskmpc
