@@ -20,6 +20,7 @@
 
 #include "riskmpc/core/closed_loop.h"
 #include "riskmpc/core/kinematic_bicycle.h"
+#include "riskmpc/core/reference_path.h"
 #include "riskmpc/core/safety_loss.h"
 #include "riskmpc/core/vehicle_plant.h"
 #include "riskmpc/learning/gp_dataset.h"
@@ -260,6 +261,28 @@ void BM_ControlStep(benchmark::State& state, std::string method) {
   state.counters["fallback_stages"] =
       n > 0 ? static_cast<double>(fallbacks) / state.iterations() : 0.0;
 }
+
+// The reference path's projection as a control step asks for it: the
+// corridor at each stage of a K = 30 horizon along the intersection's
+// 2600-segment path (the MPC controller projects K + 1 points per step).
+void BM_ReferenceProjection(benchmark::State& state) {
+  std::string error;
+  auto scenario = LoadScenario("intersection_left_turn", &error);
+  if (!scenario) Die(error);
+  const ReferencePath reference(*scenario);
+  const Polyline& path = reference.path();
+  const Point2 start = scenario->ego.start.head<2>();
+  double sum = 0.0;
+  for (auto _ : state) {
+    for (int k = 0; k <= 30; ++k) {
+      // 0.15 m beside the path, one waypoint per stage from y = 60 m on.
+      sum += path.Project(start + Point2(0.15, 60.0 + 0.5 * k)).s;
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["segments"] = static_cast<double>(path.points().size() - 1);
+}
+BENCHMARK(BM_ReferenceProjection)->Unit(benchmark::kMicrosecond);
 
 void RegisterAll() {
   const std::vector<std::vector<int64_t>> sizes = {
