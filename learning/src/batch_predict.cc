@@ -96,7 +96,10 @@ RISKMPC_INLINE void KernelExpFour(Double4* v, const Double4& t01,
 }
 
 // Squared distances for rows i0 .. i0 + R - 1 of the chunk's first P
-// vectors into kr, each input vector loaded once for all R rows.
+// vectors into kr, each input vector loaded once for all R rows. The same
+// loop as KernelRows' first part; one helper for both, r2 passed by
+// reference, made the batch 6 % slower (mean alone at B = 100 8.3 against
+// 7.5 us, 11 alternations), so the loop stands twice.
 template <int P, int R>
 RISKMPC_INLINE void DistanceRowsFour(const BatchChunkArgs& a, const double* qz,
                                      int i0, double* kr) {
