@@ -563,16 +563,72 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                               double* variance_jacobian) const {
   if (!fitted()) return false;
   const int d = input_dim_, n = num_points_;
-  double z[kMaxInputDim], q[kMaxInputDim], g[kMaxInputDim];
+  double z[kMaxInputDim];
   for (int j = 0; j < d; ++j) {
     if (!std::isfinite(x[j])) return false;
     z[j] = (x[j] - x_mean_(j)) / x_scale_(j);
   }
-  internal::Scratch scratch(n, 3);
+  // The input gradients (one per output's mean, one per block's variance)
+  // wait in a queue of up to four, each with its weights c and its scaled
+  // input q, so that the sums of their weights, each a chain of n dependent
+  // additions, run side by side (SequentialSums). Every value is computed
+  // as it would be alone.
+  constexpr int kQueue = 4;
+  const int slots = n <= internal::kStackPoints / 2 ? kQueue : 1;
+  internal::Scratch scratch(n, 2 + slots);
   double* k = scratch.vec(0);
   double* v = scratch.vec(1);
-  double* c = scratch.vec(2);
+  struct Pending {
+    const Block* block;
+    int output;  // -1: the block's variance gradient
+    double q[kMaxInputDim];
+    const double* c;
+  };
+  Pending queue[kQueue];
+  int queued = 0;
+  auto flush = [&]() {
+    const double* weights[kQueue];
+    double sums[kQueue];
+    for (int e = 0; e < queued; ++e) weights[e] = queue[e].c;
+    internal::SequentialSums(weights, queued, n, sums);
+    double g[kMaxInputDim];
+    for (int e = 0; e < queued; ++e) {
+      const Pending& pending = queue[e];
+      const Block& block = *pending.block;
+      internal::RbfGradientWithSum(pending.q, block.points, n, pending.c,
+                                   sums[e], pending.output >= 0, g);
+      if (pending.output >= 0) {
+        const int o = pending.output;
+        for (int j = 0; j < d; ++j) {
+          mean_jacobian[o * d + j] =
+              y_scale_(o) * g[j] * block.inv_lengthscales(j) / x_scale_(j);
+        }
+        continue;
+      }
+      for (int o : block.outputs) {
+        const double s2 = y_scale_(o) * y_scale_(o);
+        for (int j = 0; j < d; ++j) {
+          variance_jacobian[o * d + j] =
+              -2.0 * s2 * g[j] * block.inv_lengthscales(j) / x_scale_(j);
+        }
+      }
+    }
+    queued = 0;
+  };
+  // The weights of a new gradient, in the next free slot.
+  auto enqueue = [&](const Block& block, int output, const double* q) {
+    if (queued == slots) flush();
+    Pending& pending = queue[queued];
+    pending.block = &block;
+    pending.output = output;
+    for (int j = 0; j < d; ++j) pending.q[j] = q[j];
+    double* c = scratch.vec(2 + queued);
+    pending.c = c;
+    ++queued;
+    return c;
+  };
   for (const Block& block : blocks_) {
+    double q[kMaxInputDim];
     for (int j = 0; j < d; ++j) q[j] = z[j] * block.inv_lengthscales(j);
     const double sf2 = block.hyper.signal_variance;
     internal::RbfVectorWide(q, block.points, n, sf2, k);
@@ -586,12 +642,8 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
                   y_scale_(o) * kv.dot(Eigen::Map<const Vector>(alpha, n));
       }
       if (mean_jacobian != nullptr) {
+        double* c = enqueue(block, o, q);
         for (int i = 0; i < n; ++i) c[i] = k[i] * alpha[i];
-        internal::RbfGradient(q, block.points, n, c, g);
-        for (int j = 0; j < d; ++j) {
-          mean_jacobian[o * d + j] =
-              y_scale_(o) * g[j] * block.inv_lengthscales(j) / x_scale_(j);
-        }
       }
     }
     if (variance == nullptr && variance_jacobian == nullptr) continue;
@@ -609,21 +661,14 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
     if (!std::isfinite(var)) return false;
     if (variance_jacobian != nullptr) {
       internal::SolveUpper(factor, ld, n, inv_diag, v);  // w = K^-1 k*
+      double* c = enqueue(block, -1, q);
       for (int i = 0; i < n; ++i) c[i] = k[i] * v[i];
-      internal::RbfGradient(q, block.points, n, c, g);
     }
-    for (int a = 0; a < num_out; ++a) {
-      const int o = block.outputs[a];
-      const double s2 = y_scale_(o) * y_scale_(o);
-      if (variance != nullptr) variance[o] = s2 * var;
-      if (variance_jacobian != nullptr) {
-        for (int j = 0; j < d; ++j) {
-          variance_jacobian[o * d + j] =
-              -2.0 * s2 * g[j] * block.inv_lengthscales(j) / x_scale_(j);
-        }
-      }
+    if (variance != nullptr) {
+      for (int o : block.outputs) variance[o] = y_scale_(o) * y_scale_(o) * var;
     }
   }
+  flush();
   return true;
 }
 

@@ -3,6 +3,9 @@
 #ifndef RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
 #define RISKMPC_LEARNING_SRC_RBF_INTERNAL_H_
 
+#if defined(__FMA__)
+#include <immintrin.h>
+#endif
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -102,6 +105,38 @@ RISKMPC_INLINE void AddSquare(const V& v, V* sum) {
 #endif
 #endif
   *sum += v * v;
+}
+
+// acc += a * b, the product rounded before the sum (never fused).
+template <typename V>
+RISKMPC_INLINE void AddRoundedProduct(const V& a, const V& b, V* acc) {
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_assoc_barrier)
+  *acc += __builtin_assoc_barrier(a * b);
+  return;
+#endif
+#endif
+  *acc += a * b;
+}
+
+// acc += a * b in one rounding where the build has FMA (otherwise in two,
+// as every multiply-add of such a build).
+RISKMPC_INLINE void AddFusedProduct(const Double4& a, const Double4& b,
+                                    Double4* acc) {
+#if defined(__FMA__)
+  *acc = (Double4)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)*acc);
+#else
+  *acc += a * b;
+#endif
+}
+
+// a * b + c, fused where the build has FMA.
+RISKMPC_INLINE double FusedMultiplyAdd(double a, double b, double c) {
+#if defined(__FMA__)
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
 }
 
 // Whether a Double4 fits one register of this translation unit's target
@@ -375,32 +410,146 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
 void RbfVectorWide(const double* q, const Matrix& points, int n, double sf2,
                    double* k);
 
-// With c_i = w_i k_i: g_j = sum_i w_i dk_i/dq_j = sum_i c_i P_ij - q_j sum c.
-// One pass over the points per eight dimensions, the sums in registers.
-inline void RbfGradient(const double* q, const Matrix& points, int n,
-                        const double* c, double* g) {
+// sums[a] = c[a][0] + c[a][1] + ... + c[a][n - 1], added one after the other
+// in that order, for kCount arrays at once. A sum in this order is a chain
+// of n dependent additions (150 cycles at n = 50); summed together, the
+// chains of several arrays overlap.
+template <int kCount>
+RISKMPC_INLINE void SequentialSumsOf(const double* const* c, int n,
+                                     double* sums) {
+  double s[kCount] = {};
+  for (int i = 0; i < n; ++i) {
+#pragma GCC unroll 4
+    for (int a = 0; a < kCount; ++a) s[a] += c[a][i];
+  }
+  for (int a = 0; a < kCount; ++a) sums[a] = s[a];
+}
+
+// SequentialSumsOf for count arrays, four at a time.
+inline void SequentialSums(const double* const* c, int count, int n,
+                           double* sums) {
+  for (; count >= 4; count -= 4, c += 4, sums += 4) {
+    SequentialSumsOf<4>(c, n, sums);
+  }
+  if (count == 3) SequentialSumsOf<3>(c, n, sums);
+  if (count == 2) SequentialSumsOf<2>(c, n, sums);
+  if (count == 1) SequentialSumsOf<1>(c, n, sums);
+}
+
+// s_j = sum_i c_i P_ij for the kWidth columns from p (leading dimension
+// ld): the rows in packets of four, one sum vector per column, then each
+// vector's lanes pairwise and the last n % 4 rows in turn. kWidth is a
+// template argument so that the sums stay in registers (with a run-time
+// width GCC keeps them in memory, and every step waits for a store).
+//
+// Which multiply-adds are fused is explicit. GCC's tuning for Zen decides
+// it by where a sum lives and how it compiled the loop (a chain in a
+// register it leaves unfused, one in memory it fuses), so in the version
+// that gave the published closed loops it differed from column to column
+// and from loop to loop. This keeps what GCC 12 made of that version: every
+// column fused but the first of each eight (RbfGradientWithSumOf takes
+// eight at a time), whose products are rounded before they are added;
+// except that, in a mean's gradient (kMeanOrder), the first column's
+// products are fused too in the packets GCC's twice-unrolled loop took in
+// pairs from the start (all but the last one or two). The values no longer
+// depend on the compiler's choices.
+template <int kWidth, bool kMeanOrder>
+RISKMPC_INLINE void WeightedColumnSumsOf(const double* p, Eigen::Index ld,
+                                         int n, const double* c, double* s) {
+  const int blocked = n & ~3;
+  const int packets = blocked / 4;
+  const int paired = kMeanOrder && packets > 2 ? 8 * ((packets - 1) / 2) : 0;
+  Double4 acc[kWidth] = {};
+  int i = 0;
+  for (; i < paired; i += 4) {
+    const Double4 ci = *FourAt(c + i);
+#pragma GCC unroll 8
+    for (int j = 0; j < kWidth; ++j) {
+      AddFusedProduct(*FourAt(p + j * ld + i), ci, &acc[j]);
+    }
+  }
+  for (; i < blocked; i += 4) {
+    const Double4 ci = *FourAt(c + i);
+    AddRoundedProduct(*FourAt(p + i), ci, &acc[0]);
+#pragma GCC unroll 8
+    for (int j = 1; j < kWidth; ++j) {
+      AddFusedProduct(*FourAt(p + j * ld + i), ci, &acc[j]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int j = 0; j < kWidth; ++j) {
+    double t = (acc[j][0] + acc[j][1]) + (acc[j][2] + acc[j][3]);
+    for (int r = blocked; r < n; ++r) {
+      t = FusedMultiplyAdd(p[j * ld + r], c[r], t);
+    }
+    s[j] = t;
+  }
+}
+
+// With c_i = w_i k_i and sum_c = SequentialSums of c: g_j = sum_i w_i
+// dk_i/dq_j = sum_i c_i P_ij - q_j sum_c. One pass over the points per
+// eight dimensions. mean_order: the order of a mean's gradient, not a
+// variance's (see WeightedColumnSumsOf).
+template <bool kMeanOrder>
+RISKMPC_INLINE void RbfGradientWithSumOf(const double* q, const Matrix& points,
+                                         int n, const double* c, double sum_c,
+                                         double* g) {
   const int d = static_cast<int>(points.cols());
   const double* p = points.data();
   const Eigen::Index ld = points.rows();
-  const int blocked = n & ~3;
-  double sum_c = 0.0;
-  for (int i = 0; i < n; ++i) sum_c += c[i];
   constexpr int kChunk = 8;
+  double s[kChunk];
   for (int j0 = 0; j0 < d; j0 += kChunk) {
     const int width = d - j0 < kChunk ? d - j0 : kChunk;
-    Double4 acc[kChunk] = {};
-    for (int i = 0; i < blocked; i += 4) {
-      const Double4 ci = *FourAt(c + i);
-      for (int j = 0; j < width; ++j) {
-        acc[j] += *FourAt(p + (j0 + j) * ld + i) * ci;
-      }
+    const double* pj = p + j0 * ld;
+    switch (width) {
+      case 1:
+        WeightedColumnSumsOf<1, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 2:
+        WeightedColumnSumsOf<2, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 3:
+        WeightedColumnSumsOf<3, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 4:
+        WeightedColumnSumsOf<4, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 5:
+        WeightedColumnSumsOf<5, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 6:
+        WeightedColumnSumsOf<6, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      case 7:
+        WeightedColumnSumsOf<7, kMeanOrder>(pj, ld, n, c, s);
+        break;
+      default:
+        WeightedColumnSumsOf<8, kMeanOrder>(pj, ld, n, c, s);
+        break;
     }
     for (int j = 0; j < width; ++j) {
-      double s = (acc[j][0] + acc[j][1]) + (acc[j][2] + acc[j][3]);
-      for (int i = blocked; i < n; ++i) s += p[(j0 + j) * ld + i] * c[i];
-      g[j0 + j] = s - q[j0 + j] * sum_c;
+      g[j0 + j] = FusedMultiplyAdd(-q[j0 + j], sum_c, s[j]);
     }
   }
+}
+
+inline void RbfGradientWithSum(const double* q, const Matrix& points, int n,
+                               const double* c, double sum_c, bool mean_order,
+                               double* g) {
+  if (mean_order) {
+    RbfGradientWithSumOf<true>(q, points, n, c, sum_c, g);
+  } else {
+    RbfGradientWithSumOf<false>(q, points, n, c, sum_c, g);
+  }
+}
+
+// RbfGradientWithSum for one array c.
+inline void RbfGradient(const double* q, const Matrix& points, int n,
+                        const double* c, bool mean_order, double* g) {
+  double sum_c;
+  SequentialSums(&c, 1, n, &sum_c);
+  RbfGradientWithSum(q, points, n, c, sum_c, mean_order, g);
 }
 
 inline std::string Num(double v) {

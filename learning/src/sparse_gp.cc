@@ -221,7 +221,7 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
           y_mean_(o) + y_scale_(o) * kv.dot(Eigen::Map<const Vector>(al, m));
     if (mean_jacobian) {
       for (int i = 0; i < m; ++i) c[i] = k[i] * al[i];
-      internal::RbfGradient(q, points_, m, c, g);
+      internal::RbfGradient(q, points_, m, c, true, g);
       for (int j = 0; j < d; ++j) {
         mean_jacobian[o * d + j] =
             y_scale_(o) * g[j] * inv_lengthscales_(j) / x_scale_(j);
@@ -247,7 +247,7 @@ bool SparseGp::Predict(const double* x, double* mean, double* variance,
     av -= bv;
     internal::SolveUpper(lu_.data(), lu_.rows(), m, lu_inv_diag_.data(), a);
     for (int i = 0; i < m; ++i) c[i] = k[i] * a[i];
-    internal::RbfGradient(q, points_, m, c, g);
+    internal::RbfGradient(q, points_, m, c, false, g);
   }
   for (int o = 0; o < output_dim_; ++o) {
     const double s2 = y_scale_(o) * y_scale_(o);

@@ -5,6 +5,7 @@ riskmpc_add_test(learning learning_test
     gaussian_process_test.cc
     kernel_exp_test.cc
     models_test.cc
+    rbf_gradient_test.cc
     sparse_gp_test.cc
     triangular_solve_test.cc
   DEPS riskmpc::learning nlohmann_json::nlohmann_json)
