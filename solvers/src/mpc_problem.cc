@@ -131,18 +131,27 @@ void MpcProblem::ApplyControlsJacobian(const RowMatrix& j_u,
   // dU/dz is the identity on the accelerations and, on the steering,
   // d delta_k / d z_j = 1 while no stage in j..k saturates: the product is a
   // suffix sum per run of free stages, O(rows K) instead of a dense
-  // O(rows K^2) product (most of an evaluation's linear algebra).
+  // O(rows K^2) product (most of an evaluation's linear algebra). Row by
+  // row: both matrices are row-major (column by column, every access was a
+  // stride of 2K doubles).
   const int K = options_.horizon, rows = static_cast<int>(j_u.rows());
-  Eigen::Map<RowMatrix> out(j_z, rows, 2 * K);
-  suffix_.setZero(rows);
-  for (int k = K - 1; k >= 0; --k) {
-    out.col(2 * k) = j_u.col(2 * k);
-    if (controls_jacobian_(2 * k + 1, 2 * k + 1) != 0.0) {
-      suffix_ += j_u.col(2 * k + 1);
-    } else {
-      suffix_.setZero();  // saturated: delta_k does not depend on z
+  steering_free_.resize(K);
+  for (int k = 0; k < K; ++k) {
+    steering_free_[k] = controls_jacobian_(2 * k + 1, 2 * k + 1) != 0.0;
+  }
+  for (int r = 0; r < rows; ++r) {
+    const double* in = j_u.row(r).data();
+    double* out = j_z + static_cast<Eigen::Index>(r) * 2 * K;
+    double suffix = 0.0;
+    for (int k = K - 1; k >= 0; --k) {
+      out[2 * k] = in[2 * k];
+      if (steering_free_[k]) {
+        suffix += in[2 * k + 1];
+      } else {
+        suffix = 0.0;  // saturated: delta_k does not depend on z
+      }
+      out[2 * k + 1] = suffix;
     }
-    out.col(2 * k + 1) = suffix_;
   }
 }
 

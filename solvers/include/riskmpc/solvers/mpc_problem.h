@@ -101,8 +101,8 @@ class MpcProblem final : public NlpProblem {
   // Workspace, reused across evaluations.
   mutable Propagation propagation_;
   mutable Eigen::MatrixX2d controls_;
-  mutable Eigen::MatrixXd controls_jacobian_;  // (2K) x (2K)
-  mutable Eigen::VectorXd suffix_;
+  mutable Eigen::MatrixXd controls_jacobian_;         // (2K) x (2K)
+  mutable std::vector<unsigned char> steering_free_;  // K
   mutable Eigen::VectorXd cached_z_;
   mutable bool cached_valid_ = false;
   mutable bool cached_with_jacobians_ = false;
