@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "rbf_internal.h"
+
 namespace riskmpc {
 namespace internal {
 
@@ -197,15 +199,42 @@ bool FeaturedGp::Predict(const double* x, double* mean, double* variance,
                    variance_jacobian ? dv : nullptr)) {
     return false;
   }
-  // d(out)/dx = d(out)/df * df/dx, all row-major.
+  // d(out)/dx = d(out)/df * df/dx, all row-major: four columns of an
+  // output's row at a time (one entry alone, every step was a dependent
+  // addition). Each entry's operations are those GCC made of the loop over
+  // k that gave the published closed loops (two products per step): from
+  // 0, every product rounded and added in turn, except the last one's,
+  // fused, when df is odd.
   auto chain = [&](const double* dout_df, double* dout_dx) {
+    const int pairs = df & ~1;
     for (int o = 0; o < p; ++o) {
-      for (int c = 0; c < input_dim_; ++c) {
-        double s = 0.0;
-        for (int k = 0; k < df; ++k) {
-          s += dout_df[o * df + k] * fj[k * input_dim_ + c];
+      const double* a = dout_df + o * df;
+      double* out = dout_dx + o * input_dim_;
+      int c = 0;
+      for (; c + 4 <= input_dim_; c += 4) {
+        internal::Double4 s = {0.0, 0.0, 0.0, 0.0};
+        for (int k = 0; k < pairs; ++k) {
+          internal::AddRoundedProduct(
+              internal::Double4{} + a[k],
+              *internal::FourAt(fj + k * input_dim_ + c), &s);
         }
-        dout_dx[o * input_dim_ + c] = s;
+        if (pairs < df) {
+          internal::AddFusedProduct(
+              internal::Double4{} + a[pairs],
+              *internal::FourAt(fj + pairs * input_dim_ + c), &s);
+        }
+        *internal::FourAt(out + c) = s;
+      }
+      for (; c < input_dim_; ++c) {
+        double s = 0.0;
+        for (int k = 0; k < pairs; ++k) {
+          internal::AddRoundedProduct(a[k], fj[k * input_dim_ + c], &s);
+        }
+        if (pairs < df) {
+          s = internal::FusedMultiplyAdd(a[pairs], fj[pairs * input_dim_ + c],
+                                         s);
+        }
+        out[c] = s;
       }
     }
   };
