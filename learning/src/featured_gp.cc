@@ -214,14 +214,15 @@ bool FeaturedGp::Predict(const double* x, double* mean, double* variance,
       for (; c + 4 <= input_dim_; c += 4) {
         internal::Double4 s = {0.0, 0.0, 0.0, 0.0};
         for (int k = 0; k < pairs; ++k) {
+          const internal::Double4 ak = {a[k], a[k], a[k], a[k]};
           internal::AddRoundedProduct(
-              internal::Double4{} + a[k],
-              *internal::FourAt(fj + k * input_dim_ + c), &s);
+              ak, *internal::FourAt(fj + k * input_dim_ + c), &s);
         }
         if (pairs < df) {
+          const double al = a[pairs];
+          const internal::Double4 ak = {al, al, al, al};
           internal::AddFusedProduct(
-              internal::Double4{} + a[pairs],
-              *internal::FourAt(fj + pairs * input_dim_ + c), &s);
+              ak, *internal::FourAt(fj + pairs * input_dim_ + c), &s);
         }
         *internal::FourAt(out + c) = s;
       }
