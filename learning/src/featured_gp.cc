@@ -215,14 +215,16 @@ bool FeaturedGp::Predict(const double* x, double* mean, double* variance,
         internal::Double4 s = {0.0, 0.0, 0.0, 0.0};
         for (int k = 0; k < pairs; ++k) {
           const internal::Double4 ak = {a[k], a[k], a[k], a[k]};
-          internal::AddRoundedProduct(
-              ak, *internal::FourAt(fj + k * input_dim_ + c), &s);
+          const internal::Double4 fk =
+              *internal::FourAt(fj + k * input_dim_ + c);
+          internal::AddRoundedProduct(ak, fk, &s);
         }
         if (pairs < df) {
           const double al = a[pairs];
           const internal::Double4 ak = {al, al, al, al};
-          internal::AddFusedProduct(
-              ak, *internal::FourAt(fj + pairs * input_dim_ + c), &s);
+          const internal::Double4 fk =
+              *internal::FourAt(fj + pairs * input_dim_ + c);
+          internal::AddFusedProduct(ak, fk, &s);
         }
         *internal::FourAt(out + c) = s;
       }

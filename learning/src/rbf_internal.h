@@ -107,7 +107,9 @@ RISKMPC_INLINE void AddSquare(const V& v, V* sum) {
   *sum += v * v;
 }
 
-// acc += a * b, the product rounded before the sum (never fused).
+// acc += a * b, the product rounded before the sum (never fused). Without
+// the barrier (clang 14), a statement of its own: clang fuses only within
+// an expression.
 template <typename V>
 RISKMPC_INLINE void AddRoundedProduct(const V& a, const V& b, V* acc) {
 #if defined(__has_builtin)
@@ -116,7 +118,8 @@ RISKMPC_INLINE void AddRoundedProduct(const V& a, const V& b, V* acc) {
   return;
 #endif
 #endif
-  *acc += a * b;
+  const V product = a * b;
+  *acc += product;
 }
 
 // acc += a * b in one rounding where the build has FMA (otherwise in two,
@@ -465,15 +468,18 @@ RISKMPC_INLINE void WeightedColumnSumsOf(const double* p, Eigen::Index ld,
     const Double4 ci = *FourAt(c + i);
 #pragma GCC unroll 8
     for (int j = 0; j < kWidth; ++j) {
-      AddFusedProduct(*FourAt(p + j * ld + i), ci, &acc[j]);
+      const Double4 pj = *FourAt(p + j * ld + i);  // a value: see FourAt
+      AddFusedProduct(pj, ci, &acc[j]);
     }
   }
   for (; i < blocked; i += 4) {
     const Double4 ci = *FourAt(c + i);
-    AddRoundedProduct(*FourAt(p + i), ci, &acc[0]);
+    const Double4 p0 = *FourAt(p + i);
+    AddRoundedProduct(p0, ci, &acc[0]);
 #pragma GCC unroll 8
     for (int j = 1; j < kWidth; ++j) {
-      AddFusedProduct(*FourAt(p + j * ld + i), ci, &acc[j]);
+      const Double4 pj = *FourAt(p + j * ld + i);
+      AddFusedProduct(pj, ci, &acc[j]);
     }
   }
 #pragma GCC unroll 8
