@@ -574,7 +574,9 @@ bool GaussianProcess::Predict(const double* x, double* mean, double* variance,
   // additions, run side by side (SequentialSums). Every value is computed
   // as it would be alone.
   constexpr int kQueue = 4;
-  const int slots = n <= internal::kStackPoints / 2 ? kQueue : 1;
+  // One slot where four would not fit the stack: no allocation up to the
+  // M the scratch holds anyway.
+  const int slots = internal::Scratch::OnStack(n, 2 + kQueue) ? kQueue : 1;
   internal::Scratch scratch(n, 2 + slots);
   double* k = scratch.vec(0);
   double* v = scratch.vec(1);

@@ -23,8 +23,12 @@ constexpr int kStackPoints = 1024;
 class Scratch {
  public:
   Scratch(int n, int vectors) : n_(n) {
-    if (n * vectors > kStackBuffer) heap_.resize(n * vectors);
+    if (!OnStack(n, vectors)) heap_.resize(n * vectors);
     data_ = heap_.empty() ? stack_ : heap_.data();
+  }
+  // Whether Scratch(n, vectors) keeps to the stack (does not allocate).
+  static bool OnStack(int n, int vectors) {
+    return n * vectors <= kStackBuffer;
   }
   Scratch(const Scratch&) = delete;
   Scratch& operator=(const Scratch&) = delete;
