@@ -36,6 +36,58 @@ void KernelMatrix(const Matrix& p, int n, double sf2, Matrix* k) {
   }
 }
 
+// s[j] = sum over the pairs b < a of w(a, b) (p(j, a) - p(j, b))^2, for the
+// 4 * kChunks rows j0 .. of p (d_pad x n, column-major, rows past the
+// input dimension zero). Every s[j] runs over the pairs in the order of b,
+// then a, with the operations GCC made of the loop over a alone that gave
+// the published closed loops: per column b, the first (n - b - 1) & ~3
+// terms as w t, times t, rounded and added; the last (n - b - 1) % 4 as w t,
+// times t added in one rounding. One dimension after the other, each sum
+// was a chain of n^2 / 2 dependent additions; side by side, four
+// dimensions share a vector and a step.
+template <int kChunks>
+void PairSquareSumsOf(const double* p, int d_pad, int n, const Matrix& w,
+                      int j0, double* s) {
+  using internal::Double4;
+  using internal::FourAt;
+  Double4 acc[kChunks];
+  for (int c = 0; c < kChunks; ++c) acc[c] = Double4{0.0, 0.0, 0.0, 0.0};
+  for (int b = 0; b < n; ++b) {
+    Double4 pb[kChunks];
+    for (int c = 0; c < kChunks; ++c)
+      pb[c] = *FourAt(p + b * d_pad + j0 + 4 * c);
+    const double* wb = w.col(b).data();
+    const int rounded_end = b + 1 + ((n - b - 1) & ~3);
+    int a = b + 1;
+    for (; a < rounded_end; ++a) {
+      const Double4 wa = {wb[a], wb[a], wb[a], wb[a]};
+      for (int c = 0; c < kChunks; ++c) {
+        const Double4 t = *FourAt(p + a * d_pad + j0 + 4 * c) - pb[c];
+        const Double4 wt = wa * t;
+        internal::AddRoundedProduct(wt, t, &acc[c]);
+      }
+    }
+    for (; a < n; ++a) {
+      const Double4 wa = {wb[a], wb[a], wb[a], wb[a]};
+      for (int c = 0; c < kChunks; ++c) {
+        const Double4 t = *FourAt(p + a * d_pad + j0 + 4 * c) - pb[c];
+        const Double4 wt = wa * t;
+        internal::AddFusedProduct(wt, t, &acc[c]);
+      }
+    }
+  }
+  for (int c = 0; c < kChunks; ++c) *FourAt(s + j0 + 4 * c) = acc[c];
+}
+
+// PairSquareSumsOf over all rows of p, eight at a time while more than four
+// remain.
+void PairSquareSums(const double* p, int d_pad, int n, const Matrix& w,
+                    double* s) {
+  int j0 = 0;
+  for (; j0 + 4 < d_pad; j0 += 8) PairSquareSumsOf<2>(p, d_pad, n, w, j0, s);
+  if (j0 < d_pad) PairSquareSumsOf<1>(p, d_pad, n, w, j0, s);
+}
+
 // One Givens sweep: L L^T + x x^T = L' L'^T, in place (lower, n x n block).
 template <typename Derived>
 void CholeskyRankOneUpdate(Eigen::MatrixBase<Derived>& l, double* x, int n) {
@@ -808,15 +860,16 @@ bool GpLogMarginalLikelihood(const Matrix& Z, const Matrix& Y,
   gradient->setZero(num_l + 2);
   const Matrix w = inner.cwiseProduct(kf);  // also dK/dlog sf2 weights
   (*gradient)(0) = 0.5 * w.sum();
+  // The scaled inputs again, with d rounded up to a multiple of four rows
+  // (zero), for the vectors of PairSquareSums.
+  const int d_pad = (d + 3) & ~3;
+  Matrix padded = Matrix::Zero(d_pad, n);
+  padded.topRows(d) = p_scaled;
+  Vector sums(d_pad);
+  PairSquareSums(padded.data(), d_pad, n, w, sums.data());
   for (int j = 0; j < d; ++j) {
-    double s = 0.0;
-    for (int b = 0; b < n; ++b) {
-      for (int a = b + 1; a < n; ++a) {
-        const double t = p_scaled(j, a) - p_scaled(j, b);
-        s += w(a, b) * t * t;  // symmetric: the 0.5 cancels the pair count
-      }
-    }
-    (*gradient)(1 + (ard ? j : 0)) += s;
+    // w is symmetric: the 0.5 cancels the pair count.
+    (*gradient)(1 + (ard ? j : 0)) += sums(j);
   }
   (*gradient)(num_l + 1) = 0.5 * hyper.noise_variance * inner.trace();
   return true;

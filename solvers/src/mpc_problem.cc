@@ -189,7 +189,8 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
   if (static_cast<int>(st.size()) != K + 1) return false;
 
   // Jacobians are assembled with respect to U, then mapped by dU/dz.
-  RowMatrix jr_u, jc_u;
+  RowMatrix& jr_u = residual_jacobian_u_;
+  RowMatrix& jc_u = constraint_jacobian_u_;
   if (residual_jacobian) jr_u.setZero(NumResiduals(), n);
   if (constraint_jacobian) jc_u.setZero(NumConstraints(), n);
 
@@ -265,8 +266,9 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
           constraints[row + 1] = stage_.right_limit - lat;
         }
         if (constraint_jacobian) {
-          const Eigen::RowVectorXd g = nk.x() * st[k].mean_jacobian.row(0) +
-                                       nk.y() * st[k].mean_jacobian.row(1);
+          Eigen::RowVectorXd& g = lane_gradient_;
+          g = nk.x() * st[k].mean_jacobian.row(0) +
+              nk.y() * st[k].mean_jacobian.row(1);
           jc_u.row(row) = g;
           jc_u.row(row + 1) = -g;
         }

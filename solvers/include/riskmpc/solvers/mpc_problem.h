@@ -107,6 +107,10 @@ class MpcProblem final : public NlpProblem {
   mutable bool cached_valid_ = false;
   mutable bool cached_with_jacobians_ = false;
   mutable Eigen::VectorXd risk_gradient_;
+  // The Jacobians with respect to U and one lane row's gradient: members,
+  // so that an evaluation allocates nothing once the sizes are set.
+  mutable RowMatrix residual_jacobian_u_, constraint_jacobian_u_;
+  mutable Eigen::RowVectorXd lane_gradient_;
   mutable std::vector<double> risk_values_;
   mutable int num_propagations_ = 0;
 };
