@@ -391,6 +391,72 @@ RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
   for (int a = 0; a < tail; ++a) k[blocked + a] = r2[a] * sf2;
 }
 
+// The halved negative squared distances -0.5 ||q - P_i||^2 of the P
+// packets of four points from row i (the first step of RbfPackets).
+template <int P>
+RISKMPC_INLINE void RbfFourDistances(const double* q, const double* p,
+                                     Eigen::Index ld, int d, int i,
+                                     Double4* r2) {
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) r2[a] = Double4{0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < d; ++j) {
+#pragma GCC unroll 8
+    for (int a = 0; a < P; ++a) {
+      const Double4 v = *FourAt(p + j * ld + i + 4 * a) - q[j];
+      AddSquare(v, &r2[a]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) r2[a] *= -0.5;
+}
+
+// k from row i on: sf2 times the exponentials of the P packets r2 (of which
+// the last has `valid_last` points that are kept).
+template <int P>
+RISKMPC_INLINE void RbfFourExponentials(Double4* r2, double sf2, int i,
+                                        int valid_last, double* k) {
+  ExpKernelRangeMany<Double4, Bits4, P, kFourLanesInOneRegister>(r2);
+#pragma GCC unroll 8
+  for (int a = 0; a + 1 < P; ++a) *FourAt(k + i + 4 * a) = r2[a] * sf2;
+  const Double4 last = r2[P - 1] * sf2;
+  if (valid_last == 4) {
+    *FourAt(k + i + 4 * (P - 1)) = last;
+  } else {
+    for (int a = 0; a < valid_last; ++a) k[i + 4 * (P - 1) + a] = last[a];
+  }
+}
+
+// The largest group of packets whose exponentials are interleaved, and
+// the groups at the end, which take one to kMaxGroup packets.
+inline constexpr int kFourGroup = 6;
+inline constexpr int kMaxFourGroup = kFourGroup + 1;
+
+// RbfFourDistances and RbfFourExponentials for `count` packets (1 to
+// kMaxFourGroup): compile-time group sizes for a run-time count.
+template <int P = kMaxFourGroup>
+RISKMPC_INLINE void RbfFourDistancesOf(int count, const double* q,
+                                       const double* p, Eigen::Index ld, int d,
+                                       int i, Double4* r2) {
+  if constexpr (P > 1) {
+    if (count < P) {
+      RbfFourDistancesOf<P - 1>(count, q, p, ld, d, i, r2);
+      return;
+    }
+  }
+  RbfFourDistances<P>(q, p, ld, d, i, r2);
+}
+template <int P = kMaxFourGroup>
+RISKMPC_INLINE void RbfFourExponentialsOf(int count, Double4* r2, double sf2,
+                                          int i, int valid_last, double* k) {
+  if constexpr (P > 1) {
+    if (count < P) {
+      RbfFourExponentialsOf<P - 1>(count, r2, sf2, i, valid_last, k);
+      return;
+    }
+  }
+  RbfFourExponentials<P>(r2, sf2, i, valid_last, k);
+}
+
 // k_i = sf2 exp(-0.5 ||q - P_i||^2), with P (rows >= n, d columns: point i
 // is row i) and q already divided by the lengthscales. Four points at a
 // time, each packet's squared distance summed in a register over the d
@@ -400,15 +466,53 @@ RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
 // points are one more packet whose extra lanes are computed and dropped
 // (rows beyond n must hold finite values); otherwise they are assembled one
 // entry at a time, which stalls on the narrow stores.
+//
+// The packets go in groups of kFourGroup, the last group taking what is
+// left (one to kMaxFourGroup packets, so no packet's exponential runs
+// alone), and the distances of the next group are issued before the
+// exponentials of this one. An exponential is a chain of about twenty
+// dependent steps; group after group, each group's chains waited for its
+// distances, and a last lone packet's chain ran by itself (in groups of
+// four with the tail alone, M = 50 took 1.2 to 1.4 times as long). Every
+// lane sees the same operations whatever the grouping, so the values do
+// not depend on it.
 inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
                       double* k) {
   const int d = static_cast<int>(points.cols());
   const double* p = points.data();
   const Eigen::Index ld = points.rows();
   const int blocked = n & ~3;
-  int i = 0;
-  for (; i + 16 <= blocked; i += 16) RbfPackets<4, 4>(q, p, ld, d, i, sf2, k);
-  RbfVectorFourFrom(q, points, n, i, sf2, k);
+  const bool padded = ld >= blocked + 4;
+  const int packets = padded ? (n + 3) / 4 : blocked / 4;
+  const int valid_last = padded ? n - 4 * (packets - 1) : 4;
+  if (packets > 0) {
+    int full = packets / kFourGroup;
+    int last = packets - kFourGroup * full;
+    if (last <= 1 && full > 0) {
+      last += kFourGroup;
+      --full;
+    }
+    constexpr int kStride = 4 * kFourGroup;
+    Double4 now[kMaxFourGroup] = {}, next[kMaxFourGroup] = {};
+    if (full > 0) {
+      RbfFourDistances<kFourGroup>(q, p, ld, d, 0, now);
+    } else {
+      RbfFourDistancesOf(last, q, p, ld, d, 0, now);
+    }
+    for (int g = 0; g < full; ++g) {
+      const int i = kStride * (g + 1);
+      if (g + 1 < full) {
+        RbfFourDistances<kFourGroup>(q, p, ld, d, i, next);
+      } else {
+        RbfFourDistancesOf(last, q, p, ld, d, i, next);
+      }
+      RbfFourExponentials<kFourGroup>(now, sf2, kStride * g, 4, k);
+#pragma GCC unroll 8
+      for (int a = 0; a < kMaxFourGroup; ++a) now[a] = next[a];
+    }
+    RbfFourExponentialsOf(last, now, sf2, kStride * full, valid_last, k);
+  }
+  if (!padded && blocked < n) RbfVectorFourFrom(q, points, n, blocked, sf2, k);
 }
 
 // RbfVector, eight points at a time where Avx512Available() and the build
