@@ -336,15 +336,15 @@ inline void ExpKernelRange(Double4& v) { ExpKernelRangeOf<Double4, Bits4>(v); }
 // reads inside it (see RbfVector).
 inline int PaddedRows(int n) { return (n + 3) & ~3; }
 
-// k_i for the P * W points from row i (all of them rows of the storage p,
-// leading dimension ld): the distances of P packets of W points, then
-// their exponentials interleaved.
+// The halved negative squared distances -0.5 ||q - P_i||^2 of the P
+// packets of W points from row i of the storage p (leading dimension ld).
 template <int W, int P>
-RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
-                               Eigen::Index ld, int d, int i, double sf2,
-                               double* k) {
+RISKMPC_INLINE void RbfDistances(const double* q, const double* p,
+                                 Eigen::Index ld, int d, int i,
+                                 typename Lanes<W>::V* r2) {
   typedef typename Lanes<W>::V V;
-  V r2[P] = {};
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) r2[a] = V{};
   for (int j = 0; j < d; ++j) {
 #pragma GCC unroll 8
     for (int a = 0; a < P; ++a) {
@@ -354,6 +354,18 @@ RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
   }
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) r2[a] *= -0.5;
+}
+
+// k_i for the P * W points from row i (all of them rows of the storage p,
+// leading dimension ld): the distances of P packets of W points, then
+// their exponentials interleaved.
+template <int W, int P>
+RISKMPC_INLINE void RbfPackets(const double* q, const double* p,
+                               Eigen::Index ld, int d, int i, double sf2,
+                               double* k) {
+  typedef typename Lanes<W>::V V;
+  V r2[P];
+  RbfDistances<W, P>(q, p, ld, d, i, r2);
   ExpKernelRangeMany<V, typename Lanes<W>::B, P, kInOneRegister<W>>(r2);
 #pragma GCC unroll 8
   for (int a = 0; a < P; ++a) *Lanes<W>::At(k + i + W * a) = r2[a] * sf2;
@@ -391,25 +403,6 @@ RISKMPC_INLINE void RbfVectorFourFrom(const double* q, const Matrix& points,
   for (int a = 0; a < tail; ++a) k[blocked + a] = r2[a] * sf2;
 }
 
-// The halved negative squared distances -0.5 ||q - P_i||^2 of the P
-// packets of four points from row i (the first step of RbfPackets).
-template <int P>
-RISKMPC_INLINE void RbfFourDistances(const double* q, const double* p,
-                                     Eigen::Index ld, int d, int i,
-                                     Double4* r2) {
-#pragma GCC unroll 8
-  for (int a = 0; a < P; ++a) r2[a] = Double4{0.0, 0.0, 0.0, 0.0};
-  for (int j = 0; j < d; ++j) {
-#pragma GCC unroll 8
-    for (int a = 0; a < P; ++a) {
-      const Double4 v = *FourAt(p + j * ld + i + 4 * a) - q[j];
-      AddSquare(v, &r2[a]);
-    }
-  }
-#pragma GCC unroll 8
-  for (int a = 0; a < P; ++a) r2[a] *= -0.5;
-}
-
 // k from row i on: sf2 times the exponentials of the P packets r2 (of which
 // the last has `valid_last` points that are kept).
 template <int P>
@@ -431,7 +424,7 @@ RISKMPC_INLINE void RbfFourExponentials(Double4* r2, double sf2, int i,
 inline constexpr int kFourGroup = 6;
 inline constexpr int kMaxFourGroup = kFourGroup + 1;
 
-// RbfFourDistances and RbfFourExponentials for `count` packets (1 to
+// RbfDistances and RbfFourExponentials for `count` packets (1 to
 // kMaxFourGroup): compile-time group sizes for a run-time count.
 template <int P = kMaxFourGroup>
 RISKMPC_INLINE void RbfFourDistancesOf(int count, const double* q,
@@ -443,7 +436,7 @@ RISKMPC_INLINE void RbfFourDistancesOf(int count, const double* q,
       return;
     }
   }
-  RbfFourDistances<P>(q, p, ld, d, i, r2);
+  RbfDistances<4, P>(q, p, ld, d, i, r2);
 }
 template <int P = kMaxFourGroup>
 RISKMPC_INLINE void RbfFourExponentialsOf(int count, Double4* r2, double sf2,
@@ -495,14 +488,14 @@ inline void RbfVector(const double* q, const Matrix& points, int n, double sf2,
     constexpr int kStride = 4 * kFourGroup;
     Double4 now[kMaxFourGroup] = {}, next[kMaxFourGroup] = {};
     if (full > 0) {
-      RbfFourDistances<kFourGroup>(q, p, ld, d, 0, now);
+      RbfDistances<4, kFourGroup>(q, p, ld, d, 0, now);
     } else {
       RbfFourDistancesOf(last, q, p, ld, d, 0, now);
     }
     for (int g = 0; g < full; ++g) {
       const int i = kStride * (g + 1);
       if (g + 1 < full) {
-        RbfFourDistances<kFourGroup>(q, p, ld, d, i, next);
+        RbfDistances<4, kFourGroup>(q, p, ld, d, i, next);
       } else {
         RbfFourDistancesOf(last, q, p, ld, d, i, next);
       }
