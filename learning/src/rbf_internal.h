@@ -419,8 +419,8 @@ RISKMPC_INLINE void RbfFourExponentials(Double4* r2, double sf2, int i,
   }
 }
 
-// The largest group of packets whose exponentials are interleaved, and
-// the groups at the end, which take one to kMaxGroup packets.
+// The number of packets whose exponentials are interleaved, and the most
+// the last group can take (it takes the rest: one to kFourGroup + 1).
 inline constexpr int kFourGroup = 6;
 inline constexpr int kMaxFourGroup = kFourGroup + 1;
 
