@@ -1,29 +1,44 @@
 #include <algorithm>
+#include <array>
 
 #include "batch_internal.h"
+#include "rbf_internal.h"
 
-#if defined(__AVX2__)
+#if defined(__AVX2__) || RISKMPC_HAVE_AVX512_TARGET
 #include <immintrin.h>
 #endif
-
-#include "rbf_internal.h"
 
 namespace riskmpc {
 namespace internal {
 namespace {
 
-// The exponential of KernelRows: the table's on eight lanes; on four, where
-// the build has no AVX2 (else KernelFour takes over), the kernel vector's.
-template <int W, int P>
-RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
-  typedef typename Lanes<W>::V V;
-  typedef typename Lanes<W>::B B;
-  if constexpr (W == 8) {
-    ExpRangeMany<V, B, P, true, 4>(v);
-  } else {
-    ExpKernelRangeMany<V, B, P, kInOneRegister<W>>(v);
+// Constants of the batch's exponentials (KernelExpFour, KernelExpEight)
+// with a table of T = 2^kTableBits values 2^(j/T), for x = |q - p|^2 and
+// y = -x / 2: kd = x kScale + kShift holds n = round(T y / ln 2) in its low
+// mantissa bits, s = x + n kLn2Hi + n kLn2Lo = -2 (y - n ln 2 / T) (Cody and
+// Waite, n kLn2Hi exact for |n| < 2^21), and e^(y - n ln 2 / T) is the
+// polynomial in s with coefficients b[kDegree - k] = (-1/2)^k / k!
+// (Horner's order), powers of two times 1/k!.
+template <int kTableBits, int kDegree>
+struct HalvedExp {
+  static constexpr double kTable = 1 << kTableBits;
+  static constexpr double kScale = -0.5 * kTable * 1.4426950408889634;
+  static constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
+  static constexpr double kLn2Hi = 2.0 / kTable * 6.93147180369123816490e-01;
+  static constexpr double kLn2Lo = 2.0 / kTable * 1.90821492927058770002e-10;
+  static constexpr std::array<double, kDegree + 1> Coefficients() {
+    std::array<double, kDegree + 1> c{};
+    double factorial = 1.0, half = 1.0;
+    for (int k = 0; k <= kDegree; ++k) {
+      if (k > 0) {
+        factorial *= k;
+        half *= -0.5;
+      }
+      c[kDegree - k] = half / factorial;
+    }
+    return c;
   }
-}
+};
 
 #if defined(__AVX2__)
 #define RISKMPC_BATCH_FOUR_TABLE 1
@@ -44,24 +59,11 @@ RISKMPC_INLINE void Exp(typename Lanes<W>::V* v) {
 template <int P>
 RISKMPC_INLINE void KernelExpFour(Double4* v, const Double4& t01,
                                   const Double4& t23) {
-  constexpr double kScale = -2.0 * 1.4426950408889634;         // 4 log2(e) / -2
-  constexpr double kShift = 6755399441055744.0;                // 1.5 * 2^52
-  constexpr double kLn2Hi = 0.5 * 6.93147180369123816490e-01;  // 2 ln2 / 4
-  constexpr double kLn2Lo = 0.5 * 1.90821492927058770002e-10;
   constexpr int kDegree = 9;
-  // b[kDegree - k] = (-1/2)^k / k!: Horner's order.
-  constexpr std::array<double, kDegree + 1> b = [] {
-    std::array<double, kDegree + 1> c{};
-    double factorial = 1.0, half = 1.0;
-    for (int k = 0; k <= kDegree; ++k) {
-      if (k > 0) {
-        factorial *= k;
-        half *= -0.5;
-      }
-      c[kDegree - k] = half / factorial;
-    }
-    return c;
-  }();
+  typedef HalvedExp<2, kDegree> C;
+  constexpr double kScale = C::kScale, kShift = C::kShift;
+  constexpr double kLn2Hi = C::kLn2Hi, kLn2Lo = C::kLn2Lo;
+  constexpr std::array<double, kDegree + 1> b = C::Coefficients();
   Bits4 keep[P];
   Double4 kd[P], sr[P], e[P];
 #pragma GCC unroll 8
@@ -185,14 +187,12 @@ __attribute__((noinline)) void KernelFour(const BatchChunkArgs& a,
 #define RISKMPC_BATCH_FOUR_TABLE 0
 #endif
 
-// Kernel rows i0 .. i0 + R - 1 for the first P vectors of W lanes of the
-// chunk: their R x P exponentials are independent, so they overlap in the
-// pipeline (one row's polynomial alone would leave the FMA units idle).
+// Squared distances of rows i0 .. i0 + R - 1 to the first P vectors of W
+// lanes of the chunk, each input vector loaded once for all R rows.
 template <int W, int P, int R>
-RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
-                               int i0, double* kr) {
+RISKMPC_INLINE void DistanceSums(const BatchChunkArgs& a, const double* qz,
+                                 int i0, typename Lanes<W>::V (&r2)[R][P]) {
   typedef typename Lanes<W>::V V;
-  V r2[R][P] = {};
   for (int j = 0; j < a.d; ++j) {
     V q[P];
     for (int p = 0; p < P; ++p) {
@@ -208,24 +208,162 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
       }
     }
   }
+}
+
+// Kernel rows i0 .. i0 + R - 1 for the first P vectors of four lanes where
+// the build has no AVX2 (otherwise KernelFour): their R x P exponentials
+// are independent, so they overlap in the pipeline (one row's polynomial
+// alone would leave the FMA units idle).
+template <int W, int P, int R>
+RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
+                               int i0, double* kr) {
+  typedef typename Lanes<W>::V V;
+  typedef typename Lanes<W>::B B;
+  V r2[R][P] = {};
+  DistanceSums<W, P, R>(a, qz, i0, r2);
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < P; ++p) r2[r][p] *= -0.5;
   }
-  // Interleaved exponentials: four at a time in sixteen registers (eight
-  // would spill), eight in AVX-512's thirty-two.
+  // Interleaved exponentials, four at a time in sixteen registers (eight
+  // would spill).
   V* flat = &r2[0][0];
   constexpr int kCount = R * P;
-  constexpr int kMaxGroup = W == 8 ? 8 : 4;
-  constexpr int kGroup = kCount < kMaxGroup ? kCount : kMaxGroup;
+  constexpr int kGroup = kCount < 4 ? kCount : 4;
   constexpr int kWhole = kCount - kCount % kGroup;
-  for (int e = 0; e < kWhole; e += kGroup) Exp<W, kGroup>(flat + e);
-  if constexpr (kWhole < kCount) Exp<W, kCount - kWhole>(flat + kWhole);
+  for (int e = 0; e < kWhole; e += kGroup) {
+    ExpKernelRangeMany<V, B, kGroup, kInOneRegister<W>>(flat + e);
+  }
+  if constexpr (kWhole < kCount) {
+    ExpKernelRangeMany<V, B, kCount - kWhole, kInOneRegister<W>>(flat + kWhole);
+  }
   for (int r = 0; r < R; ++r) {
     for (int p = 0; p < P; ++p) {
       *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p) = a.sf2 * r2[r][p];
     }
   }
 }
+
+#if RISKMPC_HAVE_AVX512_TARGET
+// v_a <- t exp(-v_a / 2) for the squared distances v_a >= 0 of the P
+// vectors of eight lanes, exactly 0 past kFarSquared, with t = sf2 folded
+// into the table (see KernelEight): the batch's kernel values on eight
+// lanes. The method of KernelExpFour with a table of sixteen, 2^(j/16) for
+// j = n mod 16 and n = round(16 y / ln 2), y = -x / 2, read by one
+// two-register permutation, so |r| <= ln 2 / 32 and degree 7 (truncation
+// below 2e-18). In AVX-512's mask registers the range test costs neither a
+// vector register nor a logical and: the last multiply zeroes the lanes
+// past the cutoff.
+template <int P>
+RISKMPC_AVX512_TARGET RISKMPC_INLINE void KernelExpEight(Double8* v,
+                                                         __m512d low,
+                                                         __m512d high) {
+  constexpr int kDegree = 7;
+  typedef HalvedExp<4, kDegree> C;
+  constexpr double kScale = C::kScale, kShift = C::kShift;
+  constexpr double kLn2Hi = C::kLn2Hi, kLn2Lo = C::kLn2Lo;
+  constexpr std::array<double, kDegree + 1> b = C::Coefficients();
+  // Generic vectors but for the mask registers and the permutation: GCC 12
+  // warns on its own AVX-512 headers' shifts and minimum.
+  __mmask8 keep[P];
+  Double8 kd[P], s[P], e[P];
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) {
+    Double8 x = v[a];
+    keep[a] =
+        _mm512_cmp_pd_mask((__m512d)x, _mm512_set1_pd(kFarSquared), _CMP_LE_OQ);
+    x = x <= kFarSquared ? x : kFarSquared;
+    kd[a] = x * kScale + kShift;  // n in the low mantissa bits
+    const Double8 n = kd[a] - kShift;
+    s[a] = x + n * kLn2Hi;
+    s[a] = s[a] + n * kLn2Lo;
+    e[a] = s[a] * b[0] + b[1];
+  }
+#pragma GCC unroll 8
+  for (int k = 2; k <= kDegree; ++k) {
+#pragma GCC unroll 8
+    for (int a = 0; a < P; ++a) {
+      e[a] = e[a] * s[a] + b[k];
+    }
+    // In step, as ExpRangeMany's chains: else GCC emits them one by one.
+#pragma GCC unroll 8
+    for (int a = 0; a < P; ++a) RISKMPC_KEEP_ORDER(e[a]);
+  }
+#pragma GCC unroll 8
+  for (int a = 0; a < P; ++a) {
+    // The permutation reads the index's low four bits: j = n mod 16 from
+    // kd's mantissa. 2^m, m = floor(n / 16), into the exponent field (see
+    // KernelFour for why the sum stays a normal number).
+    const Bits8 bits = (Bits8)kd[a];
+    const Double8 t = (Double8)_mm512_permutex2var_pd(low, (__m512i)bits, high);
+    const Double8 scale = (Double8)((Bits8)t + ((bits >> 4) << 52));
+    v[a] = (Double8)_mm512_maskz_mul_pd(keep[a], (__m512d)e[a], (__m512d)scale);
+  }
+}
+
+// Kernel rows i0 .. i0 + R - 1 of the chunk's first P vectors of eight
+// lanes: distances, then their R x P exponentials interleaved.
+template <int P, int R>
+RISKMPC_AVX512_TARGET RISKMPC_INLINE void KernelRowsEight(
+    const BatchChunkArgs& a, const double* qz, int i0, __m512d low,
+    __m512d high, double after, double* kr) {
+  Double8 r2[R][P] = {};
+  DistanceSums<8, P, R>(a, qz, i0, r2);
+  KernelExpEight<R * P>(&r2[0][0], low, high);
+  for (int r = 0; r < R; ++r) {
+    for (int p = 0; p < P; ++p) {
+      *Lanes<8>::At(kr + (i0 + r) * kBatchLanes + 8 * p) =
+          after == 1.0 ? r2[r][p] : r2[r][p] * after;
+    }
+  }
+}
+
+// The last rem < R kernel rows as one block.
+template <int P, int R>
+RISKMPC_AVX512_TARGET RISKMPC_INLINE void LastKernelRowsEight(
+    const BatchChunkArgs& a, const double* qz, int i0, int rem, __m512d low,
+    __m512d high, double after, double* kr) {
+  if constexpr (R > 0) {
+    if (rem != R) {
+      return LastKernelRowsEight<P, R - 1>(a, qz, i0, rem, low, high, after,
+                                           kr);
+    }
+    KernelRowsEight<P, R>(a, qz, i0, low, high, after, kr);
+  }
+}
+
+// The kernel rows of a chunk on eight lanes, eight vectors' exponentials at
+// a time (in AVX-512's thirty-two registers). Not inlined, as KernelFour.
+template <int P>
+RISKMPC_AVX512_TARGET __attribute__((noinline)) void KernelEight(
+    const BatchChunkArgs& a, const double* qz, double* kr) {
+  constexpr int kRows = 8 / P;
+  // sf2 in the table where 2^m sf2 2^(j/16) is a normal number for every m
+  // the range allows (as KernelFour).
+  const bool folded = a.sf2 >= 0x1p-150 && a.sf2 <= 0x1p1000;
+  const double f = folded ? a.sf2 : 1.0;
+  const double after = folded ? 1.0 : a.sf2;
+  const Double8 low = Double8{1.0,
+                              1.0442737824274138,
+                              1.0905077326652577,
+                              1.1387886347566916,
+                              1.189207115002721,
+                              1.241857812073484,
+                              1.2968395546510096,
+                              1.3542555469368927} *
+                      f;  // 2^(j/16), j = 0 .. 7
+  const Double8 high =
+      Double8{1.4142135623730951, 1.4768261459394993, 1.5422108254079407,
+              1.6104903319492543, 1.681792830507429,  1.7562521603732995,
+              1.8340080864093424, 1.9152065613971474} *
+      f;  // j = 8 .. 15
+  const int blocked = a.n - a.n % kRows;
+  for (int i = 0; i < blocked; i += kRows) {
+    KernelRowsEight<P, kRows>(a, qz, i, (__m512d)low, (__m512d)high, after, kr);
+  }
+  LastKernelRowsEight<P, kRows - 1>(a, qz, blocked, a.n - blocked, (__m512d)low,
+                                    (__m512d)high, after, kr);
+}
+#endif
 
 // Forward substitution for rows i0 .. i0 + R - 1 of L v = k* (v over k* in
 // kr): first the columns j < i0, where every v_j is known and the R x P
@@ -235,10 +373,13 @@ template <int W, int P, int R>
 RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
                                    typename Lanes<W>::V* ss) {
   typedef typename Lanes<W>::V V;
-  const double* row[R];  // L_ij = row[r][j] (mirrored factor)
+  // L(i0 + r, j) = col[j * ld + r]: the factor's lower triangle, whose R
+  // entries of a column are adjacent, so one pointer serves all R rows (R
+  // row pointers into the mirrored upper triangle took registers the loop
+  // needs).
+  const double* col = a.factor + i0;
   V acc[R][P];
   for (int r = 0; r < R; ++r) {
-    row[r] = a.factor + (i0 + r) * a.ld;
     for (int p = 0; p < P; ++p) {
       acc[r][p] = *Lanes<W>::At(kr + (i0 + r) * kBatchLanes + W * p);
     }
@@ -252,7 +393,7 @@ RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
       if (kInOneRegister<W>) RISKMPC_PIN_REGISTER(x[p]);
     }
     for (int r = 0; r < R; ++r) {
-      const double l = row[r][j];
+      const double l = col[j * a.ld + r];
       for (int p = 0; p < P; ++p) acc[r][p] -= l * x[p];
     }
   }
@@ -263,7 +404,9 @@ RISKMPC_INLINE void SubstituteRows(const BatchChunkArgs& a, int i0, double* kr,
 #pragma GCC unroll 4
     for (int p = 0; p < P; ++p) {
 #pragma GCC unroll 8
-      for (int c = 0; c < r; ++c) acc[r][p] -= row[r][i0 + c] * acc[c][p];
+      for (int c = 0; c < r; ++c) {
+        acc[r][p] -= col[(i0 + c) * a.ld + r] * acc[c][p];
+      }
       acc[r][p] *= a.inv_diag[i0 + r];
       ss[p] += acc[r][p] * acc[r][p];
     }
@@ -310,6 +453,10 @@ RISKMPC_INLINE void PredictChunkOf(const BatchChunkArgs& a, const double* qz,
   if constexpr (W == 4 && RISKMPC_BATCH_FOUR_TABLE) {
 #if RISKMPC_BATCH_FOUR_TABLE
     KernelFour<P>(a, qz, kr);
+#endif
+  } else if constexpr (W == 8) {
+#if RISKMPC_HAVE_AVX512_TARGET
+    KernelEight<P>(a, qz, kr);
 #endif
   } else {
     const int blocked = n - n % kRows;

@@ -216,17 +216,12 @@ constexpr std::array<double, kDegree - 1> InverseFactorials() {
 // as long; in this range 2^n is a normal number built from its exponent
 // bits.
 //
-// Method, with T = 2^kTableBits: n = round(T x / ln 2) = T m + j, r = x - n
-// ln 2 / T in two parts (Cody and Waite: ln2_hi has 21 trailing zero bits,
-// so n ln2_hi / T is exact for |n| < 2^21), e^r by its Taylor polynomial,
-// times 2^(j/T) times 2^m (added to the exponent field).
-// - kTableBits = 0 (the kernel vector's, any V): degree 13 (truncation below
-//   5e-18 for |r| <= ln2 / 2), within 2 ulp.
-// - kTableBits = 4 (the batch's, Double8 only): 2^(j/16) from a table of
-//   sixteen in two registers (a two-register lane permutation), degree 7
-//   (truncation below 2e-18 for |r| <= ln2 / 32), 11 multiply-adds per
-//   vector instead of 17, at most 1.96 ulp over 32 million random
-//   arguments.
+// Method: n = round(x / ln 2), r = x - n ln 2 in two parts (Cody and Waite:
+// ln2_hi has 21 trailing zero bits, so n ln2_hi is exact for |n| < 2^21),
+// e^r by its Taylor polynomial of degree 13 (truncation below 5e-18 for
+// |r| <= ln2 / 2), times 2^n (added to the exponent field); within 2 ulp.
+// (The batch's exponentials, KernelExpFour and KernelExpEight in
+// batch_predict.cc, use tables of 2^(j/T) and lower degrees instead.)
 //
 // V is a vector of doubles (Double4, or Double8 where the caller is compiled
 // for AVX-512) and B the unsigned vector of the same size; always inlined,
@@ -237,17 +232,14 @@ constexpr std::array<double, kDegree - 1> InverseFactorials() {
 // and the FMA units idled. Every lane sees the same operations whatever P,
 // so the values do not depend on it. kKeepOrder: V fits one register
 // (Double8 in an AVX-512 function, Double4 where kFourLanesInOneRegister).
-template <typename V, typename B, int P, bool kKeepOrder, int kTableBits>
+template <typename V, typename B, int P, bool kKeepOrder>
 RISKMPC_INLINE void ExpRangeMany(V* v) {
-  static_assert(kTableBits == 0 || (kTableBits == 4 && sizeof(V) == 64),
-                "a table of sixteen, on eight lanes");
-  constexpr double kTable = 1 << kTableBits;
-  constexpr double kLog2e = 1.4426950408889634 * kTable;
+  constexpr double kLog2e = 1.4426950408889634;
   constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
-  constexpr double kLn2Hi = 6.93147180369123816490e-01 / kTable;
-  constexpr double kLn2Lo = 1.90821492927058770002e-10 / kTable;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
   constexpr double kLowest = -0.5 * kFarSquared;
-  constexpr int kDegree = kTableBits == 0 ? 13 : 7;
+  constexpr int kDegree = 13;
   constexpr std::array<double, kDegree - 1> c = InverseFactorials<kDegree>();
   B keep[P];
   V kd[P], r[P], p[P];
@@ -279,49 +271,17 @@ RISKMPC_INLINE void ExpRangeMany(V* v) {
   for (int a = 0; a < P; ++a) {
     p[a] = p[a] * r[a] + 1.0;
     p[a] = p[a] * r[a] + 1.0;
-    if constexpr (kTableBits == 0) {
-      // 2^n from the exponent field: the low 12 bits of kd's mantissa are
-      // those of n, and n + 1023 is in [157, 1023].
-      const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
-      v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
-    } else {
-      const V low = {1.0,
-                     1.0442737824274138,
-                     1.0905077326652577,
-                     1.1387886347566916,
-                     1.189207115002721,
-                     1.241857812073484,
-                     1.2968395546510096,
-                     1.3542555469368927};
-      const V high = {1.4142135623730951, 1.4768261459394993,
-                      1.5422108254079407, 1.6104903319492543,
-                      1.681792830507429,  1.7562521603732995,
-                      1.8340080864093424, 1.9152065613971474};
-      // j = n mod 16 and m = floor(n / 16) from kd's bits; m + 1023 is in
-      // [157, 1023], so 2^(j/16) 2^m is 2^(j/16) with m added to its
-      // exponent. The permutation reads only the index's low four bits.
-      const B bits = (B)kd[a];
-#if defined(__clang__)
-      // Clang has no two-register permutation by a variable index on
-      // generic vectors (its intrinsic wants the AVX-512 target here).
-      V t = low;
-      for (int i = 0; i < static_cast<int>(sizeof(V) / 8); ++i) {
-        const int j = static_cast<int>(bits[i] & 15);
-        t[i] = j < 8 ? low[j] : high[j - 8];
-      }
-#else
-      const V t = __builtin_shuffle(low, high, bits);
-#endif
-      const B scaled = (B)t + ((bits >> 4) << 52);
-      v[a] = (V)((B)(p[a] * (V)scaled) & keep[a]);
-    }
+    // 2^n from the exponent field: the low 12 bits of kd's mantissa are
+    // those of n, and n + 1023 is in [157, 1023].
+    const B scale = ((B)kd[a] << 52) + (B{} + (std::uint64_t{1023} << 52));
+    v[a] = (V)((B)(p[a] * (V)scale) & keep[a]);
   }
 }
 
 // The kernel vector's exponential (see ExpRangeMany).
 template <typename V, typename B, int P, bool kKeepOrder>
 RISKMPC_INLINE void ExpKernelRangeMany(V* v) {
-  ExpRangeMany<V, B, P, kKeepOrder, 0>(v);
+  ExpRangeMany<V, B, P, kKeepOrder>(v);
 }
 
 // One vector. By reference, not by value: a vector argument's ABI differs
