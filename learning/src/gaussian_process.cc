@@ -815,18 +815,24 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
         z.tail(kLanes - len).setConstant(z(0));
       }
       internal::PredictChunk(args, qz, kr, mean_sum, sum_sq, isa, len);
+      // Locals, not args' fields or the members: the stores through the
+      // output pointers could alias those, which were reloaded after every
+      // store.
+      const double sf2 = args.sf2;
       for (int a = 0; a < num_out; ++a) {
         const int o = block.outputs[a];
-        const double s2 = y_scale_(o) * y_scale_(o);
-        for (int c = 0; c < len; ++c) {
-          if (mean) {
-            (*mean)(start + c, o) =
-                y_mean_(o) + y_scale_(o) * mean_sum[a * kLanes + c];
-          }
-          if (variance) {
-            // max(0, .): round-off at the data.
-            (*variance)(start + c, o) =
-                (std::max(args.sf2 - sum_sq[c], 0.0) + noise) * s2;
+        const double y_mean = y_mean_(o), y_scale = y_scale_(o);
+        if (mean) {
+          double* out = mean->col(o).data() + start;
+          const double* sums = mean_sum + a * kLanes;
+          for (int c = 0; c < len; ++c) out[c] = y_mean + y_scale * sums[c];
+        }
+        if (variance) {
+          double* out = variance->col(o).data() + start;
+          const double s2 = y_scale * y_scale;
+          // max(0, .): round-off at the data.
+          for (int c = 0; c < len; ++c) {
+            out[c] = (std::max(sf2 - sum_sq[c], 0.0) + noise) * s2;
           }
         }
       }
