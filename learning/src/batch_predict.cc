@@ -99,7 +99,7 @@ RISKMPC_INLINE void KernelExpFour(Double4* v, const Double4& t01,
 
 // Squared distances for rows i0 .. i0 + R - 1 of the chunk's first P
 // vectors into kr, each input vector loaded once for all R rows. The same
-// loop as KernelRows' first part; one helper for both, r2 passed by
+// loop as DistanceSums; one helper for both, r2 passed by
 // reference, made the batch 6 % slower (mean alone at B = 100 8.3 against
 // 7.5 us, 11 alternations), so the loop stands twice.
 template <int P, int R>
@@ -252,7 +252,9 @@ RISKMPC_INLINE void KernelRows(const BatchChunkArgs& a, const double* qz,
 // two-register permutation, so |r| <= ln 2 / 32 and degree 7 (truncation
 // below 2e-18). In AVX-512's mask registers the range test costs neither a
 // vector register nor a logical and: the last multiply zeroes the lanes
-// past the cutoff.
+// past the cutoff. The range reduction repeats KernelExpFour's: as one
+// inlined helper for both it gave the same values, but the chunk took 1 to
+// 1.5 % longer on both widths (the registers were allocated differently).
 template <int P>
 RISKMPC_AVX512_TARGET RISKMPC_INLINE void KernelExpEight(Double8* v,
                                                          __m512d low,

@@ -3,7 +3,6 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "batch_internal.h"
@@ -19,30 +18,6 @@ namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
 constexpr int kMaxInputDim = 64;  // stack buffers in Predict and Slide
-
-// Whether all size values from x are finite. v - v is +0 for a finite v
-// and NaN otherwise, so the or of their bits is 0 exactly when all are:
-// independent logical ops, where a sum of x * 0 would be one chain of
-// dependent adds and Eigen's allFinite branches on every value.
-bool AllFinite(const double* x, Eigen::Index size) {
-  internal::Bits4 acc[4] = {};
-  Eigen::Index i = 0;
-  for (; i + 16 <= size; i += 16) {
-    for (int k = 0; k < 4; ++k) {
-      const internal::Double4 v = *internal::FourAt(x + i + 4 * k);
-      acc[k] |= (internal::Bits4)(v - v);
-    }
-  }
-  std::uint64_t bits = 0;
-  for (; i < size; ++i) {
-    const double v = x[i] - x[i];
-    std::uint64_t b;
-    std::memcpy(&b, &v, sizeof b);
-    bits |= b;
-  }
-  const internal::Bits4 all = acc[0] | acc[1] | acc[2] | acc[3];
-  return (bits | all[0] | all[1] | all[2] | all[3]) == 0;
-}
 
 // Eigen's product blocking fixed before main (riskmpc/core/eigen_blocking.h).
 [[maybe_unused]] const bool kEigenBlockingPinned = PinEigenBlocking();
@@ -755,7 +730,7 @@ bool GaussianProcess::PredictBatch(const Matrix& X, Matrix* mean,
                                    Matrix* variance) const {
   if (!fitted() || X.cols() != input_dim_) return false;
   const int b = static_cast<int>(X.rows()), n = num_points_, d = input_dim_;
-  if (!AllFinite(X.data(), X.size())) return false;
+  if (!internal::AllFinite(X.data(), X.size())) return false;
   if (mean) mean->resize(b, output_dim_);
   if (variance) variance->resize(b, output_dim_);
   if (b < 4) {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -623,6 +624,31 @@ inline std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.6g", v);
   return buf;
+}
+
+// Whether all size values from x are finite, without naming an offender
+// (the check of PredictBatch's inputs, once per call). v - v is +0 for a finite
+// v and NaN otherwise, so the or of their bits is 0 exactly when all are:
+// independent logical ops, where a sum of x * 0 would be one chain of
+// dependent adds and Eigen's allFinite branches on every value.
+inline bool AllFinite(const double* x, Eigen::Index size) {
+  Bits4 acc[4] = {};
+  Eigen::Index i = 0;
+  for (; i + 16 <= size; i += 16) {
+    for (int k = 0; k < 4; ++k) {
+      const Double4 v = *FourAt(x + i + 4 * k);
+      acc[k] |= (Bits4)(v - v);
+    }
+  }
+  std::uint64_t bits = 0;
+  for (; i < size; ++i) {
+    const double v = x[i] - x[i];
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    bits |= b;
+  }
+  const Bits4 all = acc[0] | acc[1] | acc[2] | acc[3];
+  return (bits | all[0] | all[1] | all[2] | all[3]) == 0;
 }
 
 // Checks that every entry of A is finite; names the first offender.

@@ -256,6 +256,13 @@ TEST(GaussianProcess, BatchPredictionRejectsNonFiniteInputs) {
     with_bad(17, 3) = bad;
     EXPECT_FALSE(gp.PredictBatch(with_bad, &mean, &var)) << bad;
     EXPECT_FALSE(gp.PredictBatch(with_bad.bottomRows(3), &mean, &var)) << bad;
+    // Every position of a 5 x 6 batch: the check's vectors of sixteen
+    // values and its scalar tail.
+    for (int i = 0; i < 30; ++i) {
+      Matrix small = xq.topRows(5);
+      small.data()[i] = bad;
+      EXPECT_FALSE(gp.PredictBatch(small, &mean, &var)) << bad << " at " << i;
+    }
   }
 }
 
