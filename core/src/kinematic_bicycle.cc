@@ -20,19 +20,37 @@ bool KinematicBicycleParams::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// Out of line on purpose: inlined into Evaluate, GCC merged the step's
+// arithmetic with the Jacobian's and fused its multiply-adds differently,
+// and the step no longer rounded as the step alone does, on which every
+// published closed loop was computed (scripts/check_published.py).
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+void StepFrom(const KinematicBicycle& model, const double* xu, double t,
+              double c, double s, double cb, double* next) {
+  model.Advance(xu, xu + kStateDim, t, c, s, cb, next);
+}
+
+}  // namespace
+
 bool KinematicBicycleModel::Evaluate(const double* xu, double* next,
                                      double* jacobian) const {
-  model_(xu, next);
-  if (jacobian == nullptr) return true;
+  if (jacobian == nullptr) return model_(xu, next);
   const double ts = model_.params.ts;
   const double len = model_.params.length;
   const double phi = xu[kPhi], v = xu[kV], delta = xu[kStateDim + kSteer];
+  // The functor's trigonometric values, each computed once for the step
+  // and its Jacobian (they were half of an evaluation's time).
   const double t = std::tan(delta);
   const double beta = std::atan(0.5 * t);
-  const double dt_ddelta = 1.0 + t * t;  // sec^2
-  const double dbeta_ddelta = 0.5 * dt_ddelta / (1.0 + 0.25 * t * t);
   const double c = std::cos(phi + beta), s = std::sin(phi + beta);
   const double cb = std::cos(beta), sb = std::sin(beta);
+  StepFrom(model_, xu, t, c, s, cb, next);
+  const double dt_ddelta = 1.0 + t * t;  // sec^2
+  const double dbeta_ddelta = 0.5 * dt_ddelta / (1.0 + 0.25 * t * t);
   Eigen::Map<Eigen::Matrix<double, 4, 6, Eigen::RowMajor>> J(jacobian);
   J.setZero();
   J(0, 0) = 1.0;

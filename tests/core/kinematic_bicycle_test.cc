@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 namespace riskmpc {
 namespace {
@@ -69,6 +71,27 @@ TEST(KinematicBicycle, AnalyticJacobianMatchesAutoDiff) {
     autodiff.Evaluate(xu, y2, j2);
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(y1[i], y2[i], 1e-14);
     for (int i = 0; i < 24; ++i) EXPECT_NEAR(j1[i], j2[i], 1e-12) << i;
+  }
+}
+
+// The step with the Jacobian shares its trigonometric values with the
+// Jacobian; it must still round as the step without, or the evaluations
+// with and without sensitivities would disagree. (Not against the functor
+// inlined here: where a compiler fuses the step's multiply-adds depends on
+// the code around it.)
+TEST(KinematicBicycle, StepWithJacobianIsTheStepWithoutToTheBit) {
+  KinematicBicycleModel f;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> pos(-100.0, 100.0), ang(-4.0, 4.0),
+      speed(-2.0, 30.0), accel(-6.0, 6.0), steer(-0.7, 0.7);
+  for (int i = 0; i < 20000; ++i) {
+    const double xu[6] = {pos(rng),   pos(rng),   ang(rng),
+                          speed(rng), accel(rng), steer(rng)};
+    double with_jacobian[4], alone[4], jac[24];
+    ASSERT_TRUE(f.Evaluate(xu, with_jacobian, jac));
+    ASSERT_TRUE(f.Evaluate(xu, alone, nullptr));
+    ASSERT_EQ(std::memcmp(with_jacobian, alone, sizeof(alone)), 0)
+        << "input " << i;
   }
 }
 

@@ -40,13 +40,23 @@ struct KinematicBicycle {
     using std::tan;
     const T tan_delta = tan(u[kSteer]);
     const T beta = atan(T(0.5) * tan_delta);
-    const T v = x[kV];
-    next[kX] = x[kX] + T(params.ts) * v * cos(x[kPhi] + beta);
-    next[kY] = x[kY] + T(params.ts) * v * sin(x[kPhi] + beta);
-    next[kPhi] =
-        x[kPhi] + T(params.ts) * v * tan_delta * cos(beta) / T(params.length);
-    next[kV] = v + T(params.ts) * u[kAccel];
+    Advance(x, u, tan_delta, cos(x[kPhi] + beta), sin(x[kPhi] + beta),
+            cos(beta), next);
     return true;
+  }
+
+  // The step from its trigonometric values: tan(delta), cos and sin of
+  // phi + beta, cos(beta). KinematicBicycleModel's Jacobian needs the same
+  // values and passes them in, so that each is computed once.
+  template <typename T>
+  void Advance(const T* x, const T* u, const T& tan_delta, const T& cos_course,
+               const T& sin_course, const T& cos_beta, T* next) const {
+    const T v = x[kV];
+    next[kX] = x[kX] + T(params.ts) * v * cos_course;
+    next[kY] = x[kY] + T(params.ts) * v * sin_course;
+    next[kPhi] =
+        x[kPhi] + T(params.ts) * v * tan_delta * cos_beta / T(params.length);
+    next[kV] = v + T(params.ts) * u[kAccel];
   }
 
   // Single-argument form over the stacked [x, u], for AutoDiffModel.
