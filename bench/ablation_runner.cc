@@ -359,9 +359,18 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
   std::string* err = error ? error : &local_error;
   AblationOptions o;
   static const std::set<std::string> kValued = {
-      "scenario",     "methods", "seeds",          "first_seed",
-      "jobs",         "steps",   "format",         "output",
-      "trajectories", "shard",   "min_lengthscale"};
+      "scenario",
+      "methods",
+      "seeds",
+      "first_seed",
+      "jobs",
+      "steps",
+      "format",
+      "output",
+      "trajectories",
+      "shard",
+      "min_lengthscale",
+      "ceres_line_search_interpolation"};
   static const std::set<std::string> kBoolean = {"list",
                                                  "help",
                                                  "no_timing",
@@ -461,6 +470,15 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
         return false;
       }
       o.min_lengthscale = v;
+    } else if (name == "ceres_line_search_interpolation") {
+      if (value != "cubic" && value != "quadratic" && value != "bisection") {
+        *err =
+            "--ceres_line_search_interpolation must be cubic, quadratic or "
+            "bisection, got " +
+            Quoted(value);
+        return false;
+      }
+      o.ceres_line_search_interpolation = value;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
         o.format = AblationFormat::kMarkdown;
@@ -535,6 +553,10 @@ prints per-method statistics in the style of the paper's Table I.
   --no_ceres_line_search     ceres_al and ceres_penalty without Ceres'
                              projected line search (a study; the presets
                              keep it)
+  --ceres_line_search_interpolation=cubic|quadratic|bisection
+                             how that line search backtracks (default
+                             cubic, the presets'; the others need no
+                             Jacobian at a rejected candidate: a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -609,6 +631,8 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
   spec.min_lengthscale = settings.min_lengthscale;
   spec.ceres_line_search = settings.ceres_line_search;
+  spec.ceres_line_search_interpolation =
+      settings.ceres_line_search_interpolation;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -797,6 +821,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["stop_on_collision"] = report.stop_on_collision;
   j["min_lengthscale"] = report.min_lengthscale;
   j["ceres_line_search"] = report.ceres_line_search;
+  j["ceres_line_search_interpolation"] = report.ceres_line_search_interpolation;
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -853,6 +878,9 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   }
   if (!report.ceres_line_search) {
     os << ", Ceres' projected line search off";
+  } else if (report.ceres_line_search_interpolation != "cubic") {
+    os << ", Ceres' line search with " << report.ceres_line_search_interpolation
+       << " interpolation";
   }
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
@@ -986,6 +1014,7 @@ Json ConfigJson(const AblationReport& report) {
   c["stop_on_collision"] = report.stop_on_collision;
   c["min_lengthscale"] = report.min_lengthscale;
   c["ceres_line_search"] = report.ceres_line_search;
+  c["ceres_line_search_interpolation"] = report.ceres_line_search_interpolation;
   return c;
 }
 
@@ -1060,6 +1089,8 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
         merged.min_lengthscale = c.value("min_lengthscale", 0.0);
         merged.ceres_line_search = c.value("ceres_line_search", true);
+        merged.ceres_line_search_interpolation =
+            c.value("ceres_line_search_interpolation", std::string("cubic"));
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1230,6 +1261,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.stop_on_collision = o.stop_on_collision;
   report.min_lengthscale = o.min_lengthscale;
   report.ceres_line_search = o.ceres_line_search;
+  report.ceres_line_search_interpolation = o.ceres_line_search_interpolation;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1239,6 +1271,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.stop_on_collision = o.stop_on_collision;
   settings.min_lengthscale = o.min_lengthscale;
   settings.ceres_line_search = o.ceres_line_search;
+  settings.ceres_line_search_interpolation = o.ceres_line_search_interpolation;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

@@ -48,6 +48,9 @@ struct AblationOptions {
   // Ceres' projected line search in ceres_al and ceres_penalty (false:
   // --no_ceres_line_search, for a study of it; the presets keep it).
   bool ceres_line_search = true;
+  // How that line search backtracks: "cubic" (the presets'), "quadratic" or
+  // "bisection" (--ceres_line_search_interpolation, for a study).
+  std::string ceres_line_search_interpolation = "cubic";
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -115,7 +118,9 @@ struct RunSettings {
   bool stop_on_collision = false;
   double min_lengthscale = 0.0;   // AblationOptions::min_lengthscale
   bool ceres_line_search = true;  // AblationOptions::ceres_line_search
-  std::string trajectories;       // directory, or empty
+  // AblationOptions::ceres_line_search_interpolation
+  std::string ceres_line_search_interpolation = "cubic";
+  std::string trajectories;  // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -184,6 +189,8 @@ struct AblationReport {
   bool stop_on_collision = false;
   double min_lengthscale = 0.0;   // of the learned GPs; 0: none
   bool ceres_line_search = true;  // AblationOptions::ceres_line_search
+  // AblationOptions::ceres_line_search_interpolation
+  std::string ceres_line_search_interpolation = "cubic";
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

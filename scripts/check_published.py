@@ -37,6 +37,9 @@ def ablation_flags(published):
         flags.append(f"--min_lengthscale={published['min_lengthscale']!r}")
     if published.get("ceres_line_search") is False:
         flags.append("--no_ceres_line_search")
+    interpolation = published.get("ceres_line_search_interpolation", "cubic")
+    if interpolation != "cubic":
+        flags.append(f"--ceres_line_search_interpolation={interpolation}")
     return flags
 
 

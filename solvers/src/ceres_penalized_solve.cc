@@ -226,6 +226,11 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
   solver_options.logging_type =
       options.verbose ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver_options.update_state_every_iteration = true;
+  solver_options.line_search_interpolation_type =
+      options.ceres_line_search_interpolation == "quadratic" ? ceres::QUADRATIC
+      : options.ceres_line_search_interpolation == "bisection"
+          ? ceres::BISECTION
+          : ceres::CUBIC;
   // Ceres skips its projected line search when this is 0.
   if (!options.ceres_line_search) {
     solver_options.max_num_line_search_step_size_iterations = 0;

@@ -167,6 +167,8 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
   o.solver_options.ceres_line_search = spec.ceres_line_search;
+  o.solver_options.ceres_line_search_interpolation =
+      spec.ceres_line_search_interpolation;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;

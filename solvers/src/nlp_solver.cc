@@ -69,6 +69,14 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
         "linear_solver must be dense_qr or dense_normal_cholesky, got '" +
         linear_solver + "'");
   }
+  if (ceres_line_search_interpolation != "cubic" &&
+      ceres_line_search_interpolation != "quadratic" &&
+      ceres_line_search_interpolation != "bisection") {
+    return fail(
+        "ceres_line_search_interpolation must be cubic, quadratic or "
+        "bisection, got '" +
+        ceres_line_search_interpolation + "'");
+  }
   if (!(penalty_weight > 0.0) || !std::isfinite(penalty_weight)) {
     return fail("penalty_weight must be finite and > 0, got " +
                 number(penalty_weight));

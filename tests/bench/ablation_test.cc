@@ -112,18 +112,33 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_TRUE(o.timing);
   EXPECT_EQ(o.min_lengthscale, 0.0);
   EXPECT_TRUE(o.ceres_line_search);
+  EXPECT_EQ(o.ceres_line_search_interpolation, "cubic");
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   AblationOptions o;
   std::string error;
-  ASSERT_TRUE(ParseAblationFlags(
-      {"--scenario=highway_cut_in", "--methods=a, b/c/d ,e", "--seeds", "7",
-       "--first_seed=100", "--jobs=3", "--steps=50", "--format=csv",
-       "--output=x.csv", "--trajectories", "dir", "--shard=1/4", "--no_timing",
-       "--stop_on_collision", "--quiet", "--min_lengthscale", "0.5",
-       "--no_ceres_line_search"},
-      &o, &error))
+  ASSERT_TRUE(ParseAblationFlags({"--scenario=highway_cut_in",
+                                  "--methods=a, b/c/d ,e",
+                                  "--seeds",
+                                  "7",
+                                  "--first_seed=100",
+                                  "--jobs=3",
+                                  "--steps=50",
+                                  "--format=csv",
+                                  "--output=x.csv",
+                                  "--trajectories",
+                                  "dir",
+                                  "--shard=1/4",
+                                  "--no_timing",
+                                  "--stop_on_collision",
+                                  "--quiet",
+                                  "--min_lengthscale",
+                                  "0.5",
+                                  "--no_ceres_line_search",
+                                  "--ceres_line_search_interpolation",
+                                  "bisection"},
+                                 &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
   EXPECT_EQ(o.methods, (std::vector<std::string>{"a", "b/c/d", "e"}));
@@ -141,6 +156,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_TRUE(o.quiet);
   EXPECT_EQ(o.min_lengthscale, 0.5);
   EXPECT_FALSE(o.ceres_line_search);
+  EXPECT_EQ(o.ceres_line_search_interpolation, "bisection");
 }
 
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
@@ -175,6 +191,10 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
       {{"--min_lengthscale=nan"}, "--min_lengthscale"},
       {{"--min_lengthscale=1e999"}, "--min_lengthscale"},
       {{"--min_lengthscale="}, "--min_lengthscale"},
+      {{"--ceres_line_search_interpolation=wolfe"},
+       "--ceres_line_search_interpolation"},
+      {{"--ceres_line_search_interpolation"},
+       "--ceres_line_search_interpolation"},
       {{"--methods=a,,b"}, "--methods"},
       {{"--methods=a,a"}, "--methods"},
       {{"--frobnicate=1"}, "--frobnicate"},
@@ -621,6 +641,28 @@ TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
   const nlohmann::json b = nlohmann::json::parse(floored.out);
   EXPECT_EQ(a["min_lengthscale"], 0.0);
   EXPECT_EQ(b["min_lengthscale"], 5.0);
+  EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
+            b["results"][0]["runs_detail"][0]["total_cost"]);
+}
+
+TEST(AblationMain, PassesTheLineSearchInterpolationToTheSolver) {
+  const std::vector<std::string> args = {"--methods=dr-ut-mpc",
+                                         "--seeds=1",
+                                         "--steps=60",
+                                         "--format=json",
+                                         "--quiet",
+                                         "--no_timing",
+                                         "--scenario=static_obstacle"};
+  const Result cubic = RunMain(args);
+  ASSERT_EQ(cubic.code, 0) << cubic.err;
+  const Result quadratic =
+      RunMain(With(args, {"--ceres_line_search_interpolation=quadratic"}));
+  ASSERT_EQ(quadratic.code, 0) << quadratic.err;
+  const nlohmann::json a = nlohmann::json::parse(cubic.out);
+  const nlohmann::json b = nlohmann::json::parse(quadratic.out);
+  EXPECT_EQ(a["ceres_line_search_interpolation"], "cubic");
+  EXPECT_EQ(b["ceres_line_search_interpolation"], "quadratic");
+  // Other backtracking steps give other iterates, and so another run.
   EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
             b["results"][0]["runs_detail"][0]["total_cost"]);
 }

@@ -662,6 +662,11 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
   NlpSolverOptions no_line_search = options;
   no_line_search.ceres_line_search = false;
   configurations.emplace_back("ceres_al", no_line_search);
+  for (const char* interpolation : {"quadratic", "bisection"}) {
+    NlpSolverOptions values_only = options;
+    values_only.ceres_line_search_interpolation = interpolation;
+    configurations.emplace_back("ceres_al", values_only);
+  }
   double reference = 0.0;
   for (size_t i = 0; i < configurations.size(); ++i) {
     auto solver = MakeSolver(configurations[i].first, configurations[i].second);
@@ -677,6 +682,71 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
 }
 
 #endif
+
+// Counts the evaluations a solver asks of the problem, with and without the
+// residual Jacobian.
+class CountingProblem final : public NlpProblem {
+ public:
+  explicit CountingProblem(const NlpProblem& inner) : inner_(inner) {}
+  int NumVariables() const override { return inner_.NumVariables(); }
+  int NumResiduals() const override { return inner_.NumResiduals(); }
+  int NumConstraints() const override { return inner_.NumConstraints(); }
+  void Bounds(double* lower, double* upper) const override {
+    inner_.Bounds(lower, upper);
+  }
+  bool Evaluate(const double* z, double* r, double* jr, double* c,
+                double* jc) const override {
+    ++(jr != nullptr ? with_jacobian : without_jacobian);
+    return inner_.Evaluate(z, r, jr, c, jc);
+  }
+  mutable int with_jacobian = 0;
+  mutable int without_jacobian = 0;
+
+ private:
+  const NlpProblem& inner_;
+};
+
+// Ceres' cubic backtracking needs the gradient at every line-search
+// candidate, so every trust-region iteration evaluates the Jacobian at least
+// once. The quadratic and bisection ones need values only: the Jacobian is
+// evaluated where a step is accepted (and where a solve starts), so at most
+// once per iteration. All three reach the same optimum.
+TEST(NlpSolverOptions,
+     ValueOnlyLineSearchesAskForAtMostOneJacobianPerIteration) {
+  DoubleIntegratorMpc inner;
+  for (const std::string solver_name : {"ceres_al", "ceres_penalty"}) {
+    NlpSolverOptions options = TestOptions();
+    options.max_iterations = 500;
+    double cubic_cost = 0.0;
+    for (const std::string interpolation :
+         {"cubic", "quadratic", "bisection"}) {
+      options.ceres_line_search_interpolation = interpolation;
+      auto solver = MakeSolver(solver_name, options);
+      ASSERT_NE(solver, nullptr);
+      CountingProblem problem(inner);
+      Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+      const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+      const std::string what =
+          solver_name + " " + interpolation + ": " + s.BriefReport() + ", " +
+          std::to_string(problem.with_jacobian) + " with Jacobians, " +
+          std::to_string(problem.without_jacobian) + " without";
+      // The penalty form stops a little outside the constraint (rho = 1e4).
+      if (solver_name == "ceres_al") {
+        EXPECT_EQ(s.termination, SolverTermination::kConverged) << what;
+      }
+      ASSERT_GT(s.iterations, 10) << what;
+      if (interpolation == "cubic") {
+        cubic_cost = s.cost;
+        EXPECT_GT(problem.with_jacobian, s.iterations) << what;
+      } else {
+        EXPECT_LE(problem.with_jacobian, s.iterations + s.outer_iterations)
+            << what;
+        EXPECT_GT(problem.without_jacobian, 0) << what;
+        EXPECT_NEAR(s.cost, cubic_cost, 0.01 * cubic_cost) << what;
+      }
+    }
+  }
+}
 
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
   DoubleIntegratorMpc problem;
@@ -723,6 +793,10 @@ TEST(NlpSolverOptions, RejectsBadValuesNamingTheField) {
       {[](NlpSolverOptions* o) { o->trust_region = "newton"; }, "trust_region"},
       {[](NlpSolverOptions* o) { o->linear_solver = "sparse"; },
        "linear_solver"},
+      {[](NlpSolverOptions* o) {
+         o->ceres_line_search_interpolation = "wolfe";
+       },
+       "ceres_line_search_interpolation"},
       {[](NlpSolverOptions* o) {
          o->penalty_weight = std::numeric_limits<double>::quiet_NaN();
        },

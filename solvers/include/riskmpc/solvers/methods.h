@@ -37,6 +37,8 @@ struct MethodSpec {
   double min_lengthscale = 0.0;
   // NlpSolverOptions::ceres_line_search (ceres_penalty and ceres_al).
   bool ceres_line_search = true;
+  // NlpSolverOptions::ceres_line_search_interpolation.
+  std::string ceres_line_search_interpolation = "cubic";
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the

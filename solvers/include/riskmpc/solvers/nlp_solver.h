@@ -49,6 +49,13 @@ struct NlpSolverOptions {
   // loop its solves ended above the acceptance more often and its cost
   // rose 2.3 times (docs/performance.md), so it is on by default.
   bool ceres_line_search = true;
+  // ceres_penalty / ceres_al: how that line search picks its next step after
+  // a failed Armijo test: "cubic" (Ceres' default; it needs the gradient, so
+  // the Jacobian, at every candidate), "quadratic" or "bisection" (values
+  // only: a candidate's Jacobian is computed only if the trust region accepts
+  // it). A different interpolation gives different iterates; the presets keep
+  // "cubic" (docs/performance_notes.md measures the others in closed loop).
+  std::string ceres_line_search_interpolation = "cubic";
   double penalty_weight = 1e4;       // ceres_penalty: rho in rho/2 max(0,c)^2
   double al_initial_penalty = 10.0;  // ceres_al: rho of a cold start
   double al_penalty_growth = 10.0;   // ceres_al: rho *= growth on slow progress
