@@ -213,17 +213,21 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 // window fills at 50), then kTimedSteps steps through the intersection, each
 // timed alone. The counters give the median, p95 and mean per step over all
 // timed steps, and the fallback stages; the targets are medians.
+// interpolation: NlpSolverOptions::ceres_line_search_interpolation.
 constexpr int kTimedSteps = 150;
 
-void BM_ControlStep(benchmark::State& state, std::string method) {
+void BM_ControlStep(benchmark::State& state, std::string method,
+                    std::string interpolation) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
   if (!scenario) Die(error);
   MethodSpec spec;
   if (!ParseMethod(method, &spec, &error)) Die(error);
+  spec.ceres_line_search_interpolation = interpolation;
   const int warmup = 60;
   std::vector<double> step_ms;
   int fallbacks = 0;
+  long evaluations = 0, jacobian_evaluations = 0;
   for (auto _ : state) {
     state.PauseTiming();
     std::unique_ptr<Controller> controller = CreateController(spec, &error);
@@ -246,6 +250,8 @@ void BM_ControlStep(benchmark::State& state, std::string method) {
                             .count());
       state.PauseTiming();
       fallbacks += report.fallback ? 1 : 0;
+      evaluations += report.evaluations;
+      jacobian_evaluations += report.jacobian_evaluations;
       sim.Step(u);
       state.ResumeTiming();
     }
@@ -260,6 +266,12 @@ void BM_ControlStep(benchmark::State& state, std::string method) {
   state.counters["mean_ms"] = n > 0 ? sum / n : 0.0;
   state.counters["fallback_stages"] =
       n > 0 ? static_cast<double>(fallbacks) / state.iterations() : 0.0;
+  // Model evaluations of the solves per timed step, and those of them with
+  // sensitivities (the costly ones).
+  state.counters["evaluations"] =
+      n > 0 ? static_cast<double>(evaluations) / n : 0.0;
+  state.counters["jacobian_evaluations"] =
+      n > 0 ? static_cast<double>(jacobian_evaluations) / n : 0.0;
 }
 
 // The reference path's projection as a control step asks for it: the
@@ -318,9 +330,21 @@ void RegisterAll() {
   steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m)
+                                 BM_ControlStep, m, "cubic")
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
+  }
+  // A study, not the presets: Ceres' line search backtracking on values
+  // alone, so that a rejected candidate costs no Jacobian (other iterates).
+  for (const std::string interpolation : {"quadratic", "bisection"}) {
+    for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
+      benchmark::RegisterBenchmark(
+          ("BM_ControlStep/" + m + "/" + interpolation + "_line_search")
+              .c_str(),
+          BM_ControlStep, m, interpolation)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
   }
 }
 

@@ -156,7 +156,8 @@ def render(raw, args):
         if bm.get("aggregate_name", "median") != "median":
             continue
         name = bm.get("run_name", bm["name"]).replace("/iterations:1", "")
-        step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages")}
+        step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages",
+                                             "evaluations", "jacobian_evaluations")}
 
     def g(name):
         return med.get(name)
@@ -184,6 +185,10 @@ def render(raw, args):
     al = dr  # the presets solve with ceres_al
     sq = sm("dr-ut-mpc@sqp")
     rti = sm("dr-ut-mpc@sqp:2")
+    # A study: Ceres' line search backtracking on values alone (other
+    # iterates than the presets').
+    study = [(i, sm(f"dr-ut-mpc/{i}_line_search"), sm(f"vanilla-mpc/{i}_line_search"))
+             for i in ("quadratic", "bisection")]
     s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
     s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
     s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
@@ -216,6 +221,10 @@ def render(raw, args):
         f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(al)} = {ratio(ip, al)}x | {verdict(ip is not None and al is not None and ip >= 10 * al)} |",
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
+    ] + [
+        f"| (not a target; a study, other iterates) the two with Ceres' line search backtracking on values only ({i}) | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' cubic one | - |"
+        for i, d, v in study if d is not None
+    ] + [
         f"| (not a target) `sqp` against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(sq)} = {ratio(ip, sq)}x | - |",
         f"| (not a target) `sqp:2` against `ipopt` per step | ipopt {ms(ip)} / sqp:2 {ms(rti)} = {ratio(ip, rti)}x | - |",
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
@@ -224,15 +233,17 @@ def render(raw, args):
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
         "",
-        "| preset | median per step | p95 | mean | fallback stages of 150 |",
-        "|---|---|---|---|---|",
+        "| preset | median per step | p95 | mean | fallback stages of 150 | evaluations per step (with sensitivities) |",
+        "|---|---|---|---|---|---|",
     ]
     for m in sorted(step):
         v = step[m]
         fmtv = lambda x: "-" if x is None else f"{x:.2f} ms"
         fb = v.get("fallback_stages")
+        ev, jev = v.get("evaluations"), v.get("jacobian_evaluations")
+        evs = "-" if ev is None or jev is None else f"{ev:.1f} ({jev:.1f})"
         lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
-                     f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} |")
+                     f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} | {evs} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
               "Each timed solve solves the next stage (the ego and the obstacle one control period on) from the",
               "shifted plan of a reference solve of the instance (budget 500 iterations), as the closed loop does;",

@@ -207,6 +207,7 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       j["termination"] = report.termination;
       j["iterations"] = report.iterations;
       j["evaluations"] = report.evaluations;
+      j["jacobian_evaluations"] = report.jacobian_evaluations;
       j["message"] = report.message;
       j["predicted_ego"] = nlohmann::json::array();
       for (const EgoState& m : report.predicted_ego) {

@@ -366,8 +366,12 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     warm_ = SolverWarmStart();
   }
   const int propagations_before = problem.num_propagations();
+  const int sensitivities_before =
+      problem.num_propagations_with_sensitivities();
   const SolverSummary summary = solver_->Solve(problem, z.data(), &warm_);
   report->evaluations = problem.num_propagations() - propagations_before;
+  report->jacobian_evaluations =
+      problem.num_propagations_with_sensitivities() - sensitivities_before;
   report->iterations = summary.iterations;
   report->termination = ToString(summary.termination);
 

@@ -167,6 +167,7 @@ bool MpcProblem::Propagate(const double* z, bool with_jacobians) const {
   Controls(z, &controls_, with_jacobians ? &controls_jacobian_ : nullptr);
   std::string error;
   ++num_propagations_;
+  if (with_jacobians) ++num_propagations_with_sensitivities_;
   if (!propagator_.Propagate(stage_.propagation, controls_, with_jacobians,
                              &propagation_, &error)) {
     return false;

@@ -227,6 +227,43 @@ TEST(Methods, GivesTheControllerTheIterationBudget) {
   EXPECT_LE(most[1], 6);
 }
 
+// Ceres' cubic line search needs sensitivities at every candidate, so
+// nearly all of a stage's evaluations carry them; with bisection most
+// candidates are evaluated for their values alone.
+TEST(Methods, CountsTheEvaluationsWithSensitivitiesOfEachStage) {
+  const Scenario s = Load("intersection_left_turn");
+  std::string error;
+  for (const std::string interpolation : {"cubic", "bisection"}) {
+    MethodSpec spec;
+    ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
+    spec.ceres_line_search_interpolation = interpolation;
+    auto controller = CreateController(spec, &error);
+    ASSERT_NE(controller, nullptr) << error;
+    ASSERT_TRUE(controller->Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    int evaluations = 0, with_sensitivities = 0;
+    for (int step = 0; step < 20; ++step) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      const Input u = controller->Compute(history, &report);
+      ASSERT_TRUE(u.allFinite());
+      EXPECT_GT(report.jacobian_evaluations, 0) << step;
+      EXPECT_LE(report.jacobian_evaluations, report.evaluations) << step;
+      evaluations += report.evaluations;
+      with_sensitivities += report.jacobian_evaluations;
+      sim.Step(u);
+    }
+    // (Measured: cubic 1 of 91 value-only, bisection 58 of 128.)
+    const int values_only = evaluations - with_sensitivities;
+    if (interpolation == "cubic") {
+      EXPECT_LE(values_only, 0.05 * evaluations) << values_only;
+    } else {
+      EXPECT_GE(values_only, 0.25 * evaluations) << values_only;
+    }
+  }
+}
+
 TEST(MpcControllerOptions, RejectsAWindowBelowTwo) {
   MpcController::Options o;
   o.window = 1;

@@ -31,12 +31,13 @@ struct PredictedObstacle {
 struct StageReport {
   double solve_time_s = 0.0;  // controller wall time for this stage
   int iterations = 0;
-  int evaluations = 0;         // model evaluations (propagations) by the solve
-  std::string termination;     // solver termination, or "none"
-  double max_violation = 0.0;  // of the solved problem's constraints
-  bool fallback = false;       // the fallback control was applied
-  bool infeasible = false;     // the plan violates its risk constraints
-  bool learning = false;       // learned models were used this stage
+  int evaluations = 0;  // model evaluations (propagations) by the solve
+  int jacobian_evaluations = 0;  // those of them with sensitivities
+  std::string termination;       // solver termination, or "none"
+  double max_violation = 0.0;    // of the solved problem's constraints
+  bool fallback = false;         // the fallback control was applied
+  bool infeasible = false;       // the plan violates its risk constraints
+  bool learning = false;         // learned models were used this stage
   std::string message;
   std::vector<EgoState> predicted_ego;  // means, k = 0..K
   std::vector<PredictedObstacle> predicted_obstacles;

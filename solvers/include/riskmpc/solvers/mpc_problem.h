@@ -81,8 +81,12 @@ class MpcProblem final : public NlpProblem {
   const Propagation& last_propagation() const { return propagation_; }
   // Risk values rho_k per stage (max over obstacles) at the last evaluation.
   const std::vector<double>& last_risk() const { return risk_values_; }
-  // Number of propagations since construction (for benchmarks).
+  // Number of propagations since construction (for benchmarks), and how
+  // many of them computed sensitivities.
   int num_propagations() const { return num_propagations_; }
+  int num_propagations_with_sensitivities() const {
+    return num_propagations_with_sensitivities_;
+  }
   const MpcProblemOptions& options() const { return options_; }
   int num_obstacles() const {
     return static_cast<int>(stage_.propagation.obstacles.size());
@@ -113,6 +117,7 @@ class MpcProblem final : public NlpProblem {
   mutable Eigen::RowVectorXd lane_gradient_;
   mutable std::vector<double> risk_values_;
   mutable int num_propagations_ = 0;
+  mutable int num_propagations_with_sensitivities_ = 0;
 };
 
 }  // namespace riskmpc
