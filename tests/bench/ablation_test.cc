@@ -623,9 +623,9 @@ TEST(AblationMain, RunsTheScenarioLengthWhenStepsIsNotGiven) {
   EXPECT_EQ(run["steps"], scenario->steps);
 }
 
-TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
-  // Ten learned stages after the window fills (M = 50): a floor far above
-  // the lengthscales the fit chooses changes the models, and so the run.
+// One short run of DR-UT-MPC with ten learned stages after the window
+// fills (M = 50), with extra flags; its JSON output.
+nlohmann::json ShortLearnedRun(const std::vector<std::string>& extra) {
   const std::vector<std::string> args = {"--methods=dr-ut-mpc",
                                          "--seeds=1",
                                          "--steps=60",
@@ -633,12 +633,16 @@ TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
                                          "--quiet",
                                          "--no_timing",
                                          "--scenario=static_obstacle"};
-  const Result plain = RunMain(args);
-  ASSERT_EQ(plain.code, 0) << plain.err;
-  const Result floored = RunMain(With(args, {"--min_lengthscale=5"}));
-  ASSERT_EQ(floored.code, 0) << floored.err;
-  const nlohmann::json a = nlohmann::json::parse(plain.out);
-  const nlohmann::json b = nlohmann::json::parse(floored.out);
+  const Result r = RunMain(With(args, extra));
+  EXPECT_EQ(r.code, 0) << r.err;
+  return nlohmann::json::parse(r.out);
+}
+
+TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
+  // A floor far above the lengthscales the fit chooses changes the models,
+  // and so the run.
+  const nlohmann::json a = ShortLearnedRun({});
+  const nlohmann::json b = ShortLearnedRun({"--min_lengthscale=5"});
   EXPECT_EQ(a["min_lengthscale"], 0.0);
   EXPECT_EQ(b["min_lengthscale"], 5.0);
   EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
@@ -646,23 +650,12 @@ TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
 }
 
 TEST(AblationMain, PassesTheLineSearchInterpolationToTheSolver) {
-  const std::vector<std::string> args = {"--methods=dr-ut-mpc",
-                                         "--seeds=1",
-                                         "--steps=60",
-                                         "--format=json",
-                                         "--quiet",
-                                         "--no_timing",
-                                         "--scenario=static_obstacle"};
-  const Result cubic = RunMain(args);
-  ASSERT_EQ(cubic.code, 0) << cubic.err;
-  const Result quadratic =
-      RunMain(With(args, {"--ceres_line_search_interpolation=quadratic"}));
-  ASSERT_EQ(quadratic.code, 0) << quadratic.err;
-  const nlohmann::json a = nlohmann::json::parse(cubic.out);
-  const nlohmann::json b = nlohmann::json::parse(quadratic.out);
+  // Other backtracking steps give other iterates, and so another run.
+  const nlohmann::json a = ShortLearnedRun({});
+  const nlohmann::json b =
+      ShortLearnedRun({"--ceres_line_search_interpolation=quadratic"});
   EXPECT_EQ(a["ceres_line_search_interpolation"], "cubic");
   EXPECT_EQ(b["ceres_line_search_interpolation"], "quadratic");
-  // Other backtracking steps give other iterates, and so another run.
   EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
             b["results"][0]["runs_detail"][0]["total_cost"]);
 }
