@@ -471,11 +471,13 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       }
       o.min_lengthscale = v;
     } else if (name == "ceres_line_search_interpolation") {
-      if (value != "cubic" && value != "quadratic" && value != "bisection") {
-        *err =
-            "--ceres_line_search_interpolation must be cubic, quadratic or "
-            "bisection, got " +
-            Quoted(value);
+      // The solver options know the names; checked here so that a bad value
+      // stops the run before any job starts.
+      NlpSolverOptions solver_options;
+      solver_options.ceres_line_search_interpolation = value;
+      std::string why;
+      if (!solver_options.IsValid(&why)) {
+        *err = "--ceres_line_search_interpolation: " + why;
         return false;
       }
       o.ceres_line_search_interpolation = value;
