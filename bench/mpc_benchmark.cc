@@ -212,8 +212,9 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 // iteration replays the same segment of one run: 60 untimed steps (the
 // window fills at 50), then kTimedSteps steps through the intersection, each
 // timed alone. The counters give the median, p95 and mean per step over all
-// timed steps, and the fallback stages; the targets are medians.
-// interpolation: NlpSolverOptions::ceres_line_search_interpolation.
+// timed steps, the fallback stages, and the model evaluations per step; the
+// targets are medians. interpolation: the solver's
+// NlpSolverOptions::ceres_line_search_interpolation.
 constexpr int kTimedSteps = 150;
 
 void BM_ControlStep(benchmark::State& state, std::string method,
