@@ -297,6 +297,46 @@ bool WriteText(const std::string& path, const std::string& text,
   return true;
 }
 
+// The Ceres settings in a report's JSON and shard configuration.
+void CeresToJson(const CeresSettings& ceres, Json* j) {
+  (*j)["ceres_line_search"] = ceres.line_search;
+  (*j)["ceres_line_search_interpolation"] = ceres.line_search_interpolation;
+  (*j)["ceres_trust_region"] = ceres.trust_region;
+  (*j)["ceres_linear_solver"] = ceres.linear_solver;
+}
+
+// The defaults for keys that files written before them do not have.
+CeresSettings CeresFromJson(const Json& j) {
+  const CeresSettings defaults;
+  CeresSettings ceres;
+  ceres.line_search = j.value("ceres_line_search", defaults.line_search);
+  ceres.line_search_interpolation = j.value("ceres_line_search_interpolation",
+                                            defaults.line_search_interpolation);
+  ceres.trust_region = j.value("ceres_trust_region", defaults.trust_region);
+  ceres.linear_solver = j.value("ceres_linear_solver", defaults.linear_solver);
+  return ceres;
+}
+
+// What a table's header says of settings other than the presets'.
+std::string DescribeCeres(const CeresSettings& ceres) {
+  const CeresSettings defaults;
+  std::string text;
+  if (!ceres.line_search) {
+    text += ", Ceres' projected line search off";
+  } else if (ceres.line_search_interpolation !=
+             defaults.line_search_interpolation) {
+    text += ", Ceres' line search with " + ceres.line_search_interpolation +
+            " interpolation";
+  }
+  if (ceres.trust_region != defaults.trust_region) {
+    text += ", Ceres' trust region " + ceres.trust_region;
+  }
+  if (ceres.linear_solver != defaults.linear_solver) {
+    text += ", Ceres' linear solver " + ceres.linear_solver;
+  }
+  return text;
+}
+
 }  // namespace
 
 bool AblationOptions::IsValid(std::string* error) const {
@@ -370,7 +410,15 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "trajectories",
       "shard",
       "min_lengthscale",
-      "ceres_line_search_interpolation"};
+      "ceres_line_search_interpolation",
+      "ceres_trust_region",
+      "ceres_linear_solver"};
+  // The Ceres settings named by string, each flag with its field.
+  static const std::map<std::string, std::string CeresSettings::*> kCeresNames =
+      {{"ceres_line_search_interpolation",
+        &CeresSettings::line_search_interpolation},
+       {"ceres_trust_region", &CeresSettings::trust_region},
+       {"ceres_linear_solver", &CeresSettings::linear_solver}};
   static const std::set<std::string> kBoolean = {"list",
                                                  "help",
                                                  "no_timing",
@@ -424,7 +472,7 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (name == "no_timing") o.timing = false;
       if (name == "quiet") o.quiet = true;
       if (name == "stop_on_collision") o.stop_on_collision = true;
-      if (name == "no_ceres_line_search") o.ceres_line_search = false;
+      if (name == "no_ceres_line_search") o.ceres.line_search = false;
       continue;
     }
     if (!kValued.count(name)) {
@@ -470,17 +518,17 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
         return false;
       }
       o.min_lengthscale = v;
-    } else if (name == "ceres_line_search_interpolation") {
+    } else if (kCeresNames.count(name)) {
       // The solver options know the names; checked here so that a bad value
       // stops the run before any job starts.
-      NlpSolverOptions solver_options;
-      solver_options.ceres_line_search_interpolation = value;
+      CeresSettings ceres = o.ceres;
+      ceres.*kCeresNames.at(name) = value;
       std::string why;
-      if (!solver_options.IsValid(&why)) {
-        *err = "--ceres_line_search_interpolation: " + why;
+      if (!ceres.IsValid(&why)) {
+        *err = "--" + name + ": " + why;
         return false;
       }
-      o.ceres_line_search_interpolation = value;
+      o.ceres = ceres;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
         o.format = AblationFormat::kMarkdown;
@@ -559,6 +607,12 @@ prints per-method statistics in the style of the paper's Table I.
                              how that line search backtracks (default
                              cubic, the presets'; the others need no
                              Jacobian at a rejected candidate: a study)
+  --ceres_trust_region=levenberg_marquardt|dogleg
+                             Ceres' trust region (default
+                             levenberg_marquardt, the presets'; a study)
+  --ceres_linear_solver=dense_qr|dense_normal_cholesky
+                             how Ceres solves for the trust-region step
+                             (default dense_qr, the presets'; a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -632,9 +686,7 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
   MethodSpec spec;
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
   spec.min_lengthscale = settings.min_lengthscale;
-  spec.ceres_line_search = settings.ceres_line_search;
-  spec.ceres_line_search_interpolation =
-      settings.ceres_line_search_interpolation;
+  spec.ceres = settings.ceres;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -822,8 +874,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["steps"] = report.steps;
   j["stop_on_collision"] = report.stop_on_collision;
   j["min_lengthscale"] = report.min_lengthscale;
-  j["ceres_line_search"] = report.ceres_line_search;
-  j["ceres_line_search_interpolation"] = report.ceres_line_search_interpolation;
+  CeresToJson(report.ceres, &j);
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -878,12 +929,7 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   if (report.min_lengthscale > 0.0) {
     os << ", GP lengthscales >= " << report.min_lengthscale;
   }
-  if (!report.ceres_line_search) {
-    os << ", Ceres' projected line search off";
-  } else if (report.ceres_line_search_interpolation != "cubic") {
-    os << ", Ceres' line search with " << report.ceres_line_search_interpolation
-       << " interpolation";
-  }
+  os << DescribeCeres(report.ceres);
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
@@ -1015,8 +1061,7 @@ Json ConfigJson(const AblationReport& report) {
   c["steps"] = report.steps;
   c["stop_on_collision"] = report.stop_on_collision;
   c["min_lengthscale"] = report.min_lengthscale;
-  c["ceres_line_search"] = report.ceres_line_search;
-  c["ceres_line_search_interpolation"] = report.ceres_line_search_interpolation;
+  CeresToJson(report.ceres, &c);
   return c;
 }
 
@@ -1090,9 +1135,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
         merged.min_lengthscale = c.value("min_lengthscale", 0.0);
-        merged.ceres_line_search = c.value("ceres_line_search", true);
-        merged.ceres_line_search_interpolation =
-            c.value("ceres_line_search_interpolation", std::string("cubic"));
+        merged.ceres = CeresFromJson(c);
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1262,8 +1305,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.steps = o.steps > 0 ? o.steps : scenario->steps;
   report.stop_on_collision = o.stop_on_collision;
   report.min_lengthscale = o.min_lengthscale;
-  report.ceres_line_search = o.ceres_line_search;
-  report.ceres_line_search_interpolation = o.ceres_line_search_interpolation;
+  report.ceres = o.ceres;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1272,8 +1314,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.steps = report.steps;
   settings.stop_on_collision = o.stop_on_collision;
   settings.min_lengthscale = o.min_lengthscale;
-  settings.ceres_line_search = o.ceres_line_search;
-  settings.ceres_line_search_interpolation = o.ceres_line_search_interpolation;
+  settings.ceres = o.ceres;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

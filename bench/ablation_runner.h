@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "riskmpc/core/closed_loop.h"
+#include "riskmpc/solvers/methods.h"
 
 namespace riskmpc {
 
@@ -45,12 +46,10 @@ struct AblationOptions {
   // Floor on the lengthscales the learned GPs (ego residual and obstacles)
   // may choose, in standardised input units; 0: none (the presets).
   double min_lengthscale = 0.0;
-  // Ceres' projected line search in ceres_al and ceres_penalty (false:
-  // --no_ceres_line_search, for a study of it; the presets keep it).
-  bool ceres_line_search = true;
-  // How that line search backtracks: "cubic" (the presets'), "quadratic" or
-  // "bisection" (--ceres_line_search_interpolation, for a study).
-  std::string ceres_line_search_interpolation = "cubic";
+  // Ceres' configuration in ceres_al and ceres_penalty; the defaults are
+  // the presets' (--no_ceres_line_search, --ceres_line_search_interpolation,
+  // --ceres_trust_region, --ceres_linear_solver change it for a study).
+  CeresSettings ceres;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -116,11 +115,9 @@ using JobControllerFactory = std::function<std::unique_ptr<Controller>(
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;   // AblationOptions::min_lengthscale
-  bool ceres_line_search = true;  // AblationOptions::ceres_line_search
-  // AblationOptions::ceres_line_search_interpolation
-  std::string ceres_line_search_interpolation = "cubic";
-  std::string trajectories;  // directory, or empty
+  double min_lengthscale = 0.0;  // AblationOptions::min_lengthscale
+  CeresSettings ceres;           // AblationOptions::ceres
+  std::string trajectories;      // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -187,10 +184,8 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;   // of the learned GPs; 0: none
-  bool ceres_line_search = true;  // AblationOptions::ceres_line_search
-  // AblationOptions::ceres_line_search_interpolation
-  std::string ceres_line_search_interpolation = "cubic";
+  double min_lengthscale = 0.0;  // of the learned GPs; 0: none
+  CeresSettings ceres;           // AblationOptions::ceres
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

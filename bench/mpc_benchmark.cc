@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "riskmpc/core/closed_loop.h"
@@ -140,7 +141,7 @@ struct Instance {
 // before, starts from a perturbed optimum of an unchanged problem, and at
 // K = 60 and M = 100, 200 used the whole budget.)
 void BM_Solve(benchmark::State& state, std::string propagation,
-              std::string risk, std::string solver_name) {
+              std::string risk, std::string solver_name, CeresSettings ceres) {
   const int horizon = static_cast<int>(state.range(0));
   const int window = static_cast<int>(state.range(1));
   Instance instance(horizon, window);
@@ -148,6 +149,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   auto propagator = CreatePropagator(propagation, PropagatorOptions(), &error);
   auto measure = CreateRiskMeasure(risk, RiskOptions(), &error);
   NlpSolverOptions so = MpcController::Options::DefaultSolverOptions();
+  ceres.ApplyTo(&so);
   auto solver = CreateNlpSolver(solver_name, so, &error);
   if (!propagator || !measure || !solver) Die(error);
   MpcProblemOptions po;
@@ -213,18 +215,18 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 // window fills at 50), then kTimedSteps steps through the intersection, each
 // timed alone. The counters give the median, p95 and mean per step over all
 // timed steps, the fallback stages, and the model evaluations per step; the
-// targets are medians. interpolation: the solver's
-// NlpSolverOptions::ceres_line_search_interpolation.
+// targets are medians. ceres: how ceres_al configures Ceres (the presets'
+// by default; the others for a study).
 constexpr int kTimedSteps = 150;
 
 void BM_ControlStep(benchmark::State& state, std::string method,
-                    std::string interpolation) {
+                    CeresSettings ceres) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
   if (!scenario) Die(error);
   MethodSpec spec;
   if (!ParseMethod(method, &spec, &error)) Die(error);
-  spec.ceres_line_search_interpolation = interpolation;
+  spec.ceres = ceres;
   const int warmup = 60;
   std::vector<double> step_ms;
   int fallbacks = 0;
@@ -310,7 +312,8 @@ void RegisterAll() {
     for (const std::string& r : RiskMeasureNames()) {
       for (const std::string& s : NlpSolverNames()) {
         auto* b = benchmark::RegisterBenchmark(
-            ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s);
+            ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s,
+            CeresSettings());
         b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
         // The full size grid for the paper's propagator, K = 30, M = 50 for
         // the other combinations.
@@ -322,6 +325,17 @@ void RegisterAll() {
       }
     }
   }
+  // A study: the growth of the DR-UT-MPC solve with the trust-region step
+  // from the normal equations (other iterates than the presets').
+  CeresSettings normal_equations;
+  normal_equations.linear_solver = "dense_normal_cholesky";
+  auto* cholesky = benchmark::RegisterBenchmark(
+      "BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky", BM_Solve,
+      "ut", "dr_cvar_bound", "ceres_al", normal_equations);
+  cholesky->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+  for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}, {30, 200}}) {
+    cholesky->Args(sz);
+  }
   std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
                                     "dr-ut-mpc"};
   for (const std::string& s : NlpSolverNames()) {
@@ -331,18 +345,28 @@ void RegisterAll() {
   steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m, "cubic")
+                                 BM_ControlStep, m, CeresSettings())
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
-  // A study, not the presets: Ceres' line search backtracking on values
-  // alone, so that a rejected candidate costs no Jacobian (other iterates).
-  for (const std::string interpolation : {"quadratic", "bisection"}) {
+  // Studies, not the presets (other iterates): Ceres' line search
+  // backtracking on values alone, so that a rejected candidate costs no
+  // Jacobian; the dogleg trust region, which reuses its factorization after
+  // a rejected step; the trust-region step from the normal equations.
+  std::vector<std::pair<std::string, CeresSettings>> studies(4);
+  studies[0].first = "quadratic_line_search";
+  studies[0].second.line_search_interpolation = "quadratic";
+  studies[1].first = "bisection_line_search";
+  studies[1].second.line_search_interpolation = "bisection";
+  studies[2].first = "dogleg_trust_region";
+  studies[2].second.trust_region = "dogleg";
+  studies[3].first = "dense_normal_cholesky";
+  studies[3].second.linear_solver = "dense_normal_cholesky";
+  for (const auto& [suffix, ceres] : studies) {
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(
-          ("BM_ControlStep/" + m + "/" + interpolation + "_line_search")
-              .c_str(),
-          BM_ControlStep, m, interpolation)
+          ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
+          ceres)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }

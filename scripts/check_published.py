@@ -37,9 +37,13 @@ def ablation_flags(published):
         flags.append(f"--min_lengthscale={published['min_lengthscale']!r}")
     if published.get("ceres_line_search") is False:
         flags.append("--no_ceres_line_search")
-    interpolation = published.get("ceres_line_search_interpolation", "cubic")
-    if interpolation != "cubic":
-        flags.append(f"--ceres_line_search_interpolation={interpolation}")
+    # Ceres' settings, where a study changed them from the presets'.
+    for key, default in (("ceres_line_search_interpolation", "cubic"),
+                         ("ceres_trust_region", "levenberg_marquardt"),
+                         ("ceres_linear_solver", "dense_qr")):
+        value = published.get(key, default)
+        if value != default:
+            flags.append(f"--{key}={value}")
     return flags
 
 

@@ -185,13 +185,21 @@ def render(raw, args):
     al = dr  # the presets solve with ceres_al
     sq = sm("dr-ut-mpc@sqp")
     rti = sm("dr-ut-mpc@sqp:2")
-    # A study: Ceres' line search backtracking on values alone (other
-    # iterates than the presets').
-    study = [(i, sm(f"dr-ut-mpc/{i}_line_search"), sm(f"vanilla-mpc/{i}_line_search"))
-             for i in ("quadratic", "bisection")]
+    # Studies of Ceres' configuration (other iterates than the presets'):
+    # the line search backtracking on values alone, the dogleg trust region,
+    # the normal equations.
+    studies = (("quadratic_line_search", "Ceres' line search backtracking on values only (quadratic)"),
+               ("bisection_line_search", "Ceres' line search backtracking on values only (bisection)"),
+               ("dogleg_trust_region", "Ceres' dogleg trust region"),
+               ("dense_normal_cholesky", "Ceres' trust-region step from the normal equations (dense_normal_cholesky)"))
+    study = [(text, sm(f"dr-ut-mpc/{suffix}"), sm(f"vanilla-mpc/{suffix}"))
+             for suffix, text in studies]
     s30 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:50")
     s60 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:60/M:50")
     s200 = g("BM_Solve/ut/dr_cvar_bound/ceres_al/K:30/M:200")
+    # The same solves with the trust-region step from the normal equations.
+    c30, c60, c200 = (g(f"BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky/K:{k}/M:{m}")
+                      for k, m in ((30, 50), (60, 50), (30, 200)))
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -222,13 +230,16 @@ def render(raw, args):
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
     ] + [
-        f"| (not a target; a study, other iterates) the two with Ceres' line search backtracking on values only ({i}) | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' cubic one | - |"
-        for i, d, v in study if d is not None
+        f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
+        for text, d, v in study if d is not None
     ] + [
         f"| (not a target) `sqp` against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(sq)} = {ratio(ip, sq)}x | - |",
         f"| (not a target) `sqp:2` against `ipopt` per step | ipopt {ms(ip)} / sqp:2 {ms(rti)} = {ratio(ip, rti)}x | - |",
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
+    ] + ([
+        f"| (not a target; a study, other iterates) the same solves with Ceres' trust-region step from the normal equations (dense_normal_cholesky) | K = 60 / K = 30: {ms(c60)} / {ms(c30)} = {ratio(c60, c30)}x; M = 200 / M = 50: {ms(c200)} / {ms(c30)} = {ratio(c200, c30)}x; K = 30, M = 50: {ratio(c30, s30)}x the presets' solve | - |"
+    ] if c30 is not None else []) + [
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",

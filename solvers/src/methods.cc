@@ -155,6 +155,26 @@ bool ParseMethod(const std::string& text, MethodSpec* spec,
   return true;
 }
 
+void CeresSettings::ApplyTo(NlpSolverOptions* options) const {
+  options->ceres_line_search = line_search;
+  options->ceres_line_search_interpolation = line_search_interpolation;
+  options->trust_region = trust_region;
+  options->linear_solver = linear_solver;
+}
+
+bool CeresSettings::IsValid(std::string* error) const {
+  NlpSolverOptions options;
+  ApplyTo(&options);
+  return options.IsValid(error);
+}
+
+bool CeresSettings::operator==(const CeresSettings& other) const {
+  return line_search == other.line_search &&
+         line_search_interpolation == other.line_search_interpolation &&
+         trust_region == other.trust_region &&
+         linear_solver == other.linear_solver;
+}
+
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                              std::string* error) {
   if (spec.name == "path-follower") return std::make_unique<PathFollower>();
@@ -166,9 +186,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.solver_options.max_iterations = spec.max_iterations > 0
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
-  o.solver_options.ceres_line_search = spec.ceres_line_search;
-  o.solver_options.ceres_line_search_interpolation =
-      spec.ceres_line_search_interpolation;
+  spec.ceres.ApplyTo(&o.solver_options);
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;

@@ -16,6 +16,7 @@
 #include "ablation_runner.h"
 #include "riskmpc/core/path_follower.h"
 #include "riskmpc/core/scenario.h"
+#include "riskmpc/solvers/nlp_solver.h"
 
 namespace riskmpc {
 namespace {
@@ -111,8 +112,17 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_FALSE(o.merging());
   EXPECT_TRUE(o.timing);
   EXPECT_EQ(o.min_lengthscale, 0.0);
-  EXPECT_TRUE(o.ceres_line_search);
-  EXPECT_EQ(o.ceres_line_search_interpolation, "cubic");
+  // Ceres as the presets configure it.
+  EXPECT_TRUE(o.ceres.line_search);
+  EXPECT_EQ(o.ceres.line_search_interpolation, "cubic");
+  EXPECT_EQ(o.ceres.trust_region, "levenberg_marquardt");
+  EXPECT_EQ(o.ceres.linear_solver, "dense_qr");
+  NlpSolverOptions solver_defaults, from_flags;
+  o.ceres.ApplyTo(&from_flags);
+  EXPECT_EQ(from_flags.trust_region, solver_defaults.trust_region);
+  EXPECT_EQ(from_flags.linear_solver, solver_defaults.linear_solver);
+  EXPECT_EQ(from_flags.ceres_line_search_interpolation,
+            solver_defaults.ceres_line_search_interpolation);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -137,7 +147,10 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "0.5",
                                   "--no_ceres_line_search",
                                   "--ceres_line_search_interpolation",
-                                  "bisection"},
+                                  "bisection",
+                                  "--ceres_trust_region=dogleg",
+                                  "--ceres_linear_solver",
+                                  "dense_normal_cholesky"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -155,8 +168,10 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_TRUE(o.stop_on_collision);
   EXPECT_TRUE(o.quiet);
   EXPECT_EQ(o.min_lengthscale, 0.5);
-  EXPECT_FALSE(o.ceres_line_search);
-  EXPECT_EQ(o.ceres_line_search_interpolation, "bisection");
+  EXPECT_FALSE(o.ceres.line_search);
+  EXPECT_EQ(o.ceres.line_search_interpolation, "bisection");
+  EXPECT_EQ(o.ceres.trust_region, "dogleg");
+  EXPECT_EQ(o.ceres.linear_solver, "dense_normal_cholesky");
 }
 
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
@@ -195,6 +210,10 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
        "--ceres_line_search_interpolation"},
       {{"--ceres_line_search_interpolation"},
        "--ceres_line_search_interpolation"},
+      {{"--ceres_trust_region=newton"}, "--ceres_trust_region"},
+      {{"--ceres_trust_region="}, "--ceres_trust_region"},
+      {{"--ceres_linear_solver=sparse_schur"}, "--ceres_linear_solver"},
+      {{"--ceres_linear_solver"}, "--ceres_linear_solver"},
       {{"--methods=a,,b"}, "--methods"},
       {{"--methods=a,a"}, "--methods"},
       {{"--frobnicate=1"}, "--frobnicate"},
@@ -391,6 +410,21 @@ TEST(ReportToMarkdown, MarksCollidedMethodsAsInfinite) {
       << rows[1];
 }
 
+TEST(ReportToMarkdown, NamesCeresSettingsOtherThanThePresets) {
+  AblationReport report = HandReport();
+  const std::string presets = ReportToMarkdown(report, true);
+  EXPECT_EQ(presets.find("Ceres"), std::string::npos) << presets;
+  report.ceres.line_search_interpolation = "bisection";
+  report.ceres.trust_region = "dogleg";
+  report.ceres.linear_solver = "dense_normal_cholesky";
+  const std::string study = ReportToMarkdown(report, true);
+  for (const char* phrase : {"Ceres' line search with bisection interpolation",
+                             "Ceres' trust region dogleg",
+                             "Ceres' linear solver dense_normal_cholesky"}) {
+    EXPECT_NE(study.find(phrase), std::string::npos) << phrase << "\n" << study;
+  }
+}
+
 TEST(ReportToCsv, WritesAHeaderAndOneRowPerMethod) {
   const std::string csv = ReportToCsv(HandReport(), true);
   std::istringstream lines(csv);
@@ -550,6 +584,20 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   EXPECT_NE(error.find("also in"), std::string::npos) << error;
   EXPECT_FALSE(MergeShardFiles({s0, other}, &report, &error));
   EXPECT_NE(error.find("steps"), std::string::npos) << error;
+  // Shards of another Ceres configuration do not merge with these; among
+  // themselves they do, and the merged report carries it.
+  const std::string c0 = TempPath("c0.json");
+  const std::string c1 = TempPath("c1.json");
+  const std::string cholesky = "--ceres_linear_solver=dense_normal_cholesky";
+  ASSERT_EQ(
+      RunMain(With(args, {cholesky, "--shard=0/2", "--output=" + c0})).code, 0);
+  ASSERT_EQ(
+      RunMain(With(args, {cholesky, "--shard=1/2", "--output=" + c1})).code, 0);
+  EXPECT_FALSE(MergeShardFiles({s0, c1}, &report, &error));
+  EXPECT_NE(error.find("ceres_linear_solver"), std::string::npos) << error;
+  ASSERT_TRUE(MergeShardFiles({c0, c1}, &report, &error)) << error;
+  EXPECT_EQ(report.ceres.linear_solver, "dense_normal_cholesky");
+  EXPECT_EQ(report.ceres.trust_region, "levenberg_marquardt");
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -649,15 +697,24 @@ TEST(AblationMain, PassesTheLengthscaleFloorToTheLearnedModels) {
             b["results"][0]["runs_detail"][0]["total_cost"]);
 }
 
-TEST(AblationMain, PassesTheLineSearchInterpolationToTheSolver) {
-  // Other backtracking steps give other iterates, and so another run.
+TEST(AblationMain, PassesEachCeresSettingToTheSolver) {
+  // Another backtracking step, trust region or linear solver gives other
+  // iterates, and so another run; the JSON names the setting.
   const nlohmann::json a = ShortLearnedRun({});
-  const nlohmann::json b =
-      ShortLearnedRun({"--ceres_line_search_interpolation=quadratic"});
   EXPECT_EQ(a["ceres_line_search_interpolation"], "cubic");
-  EXPECT_EQ(b["ceres_line_search_interpolation"], "quadratic");
-  EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
-            b["results"][0]["runs_detail"][0]["total_cost"]);
+  EXPECT_EQ(a["ceres_trust_region"], "levenberg_marquardt");
+  EXPECT_EQ(a["ceres_linear_solver"], "dense_qr");
+  const std::vector<std::pair<std::string, std::string>> studies = {
+      {"ceres_line_search_interpolation", "quadratic"},
+      {"ceres_trust_region", "dogleg"},
+      {"ceres_linear_solver", "dense_normal_cholesky"}};
+  for (const auto& [key, value] : studies) {
+    const nlohmann::json b = ShortLearnedRun({"--" + key + "=" + value});
+    EXPECT_EQ(b[key], value);
+    EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
+              b["results"][0]["runs_detail"][0]["total_cost"])
+        << key;
+  }
 }
 
 TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {

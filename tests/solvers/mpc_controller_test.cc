@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <utility>
 
 #include "riskmpc/core/closed_loop.h"
 #include "riskmpc/solvers/methods.h"
@@ -236,7 +238,7 @@ TEST(Methods, CountsTheEvaluationsWithSensitivitiesOfEachStage) {
   for (const std::string interpolation : {"cubic", "bisection"}) {
     MethodSpec spec;
     ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
-    spec.ceres_line_search_interpolation = interpolation;
+    spec.ceres.line_search_interpolation = interpolation;
     auto controller = CreateController(spec, &error);
     ASSERT_NE(controller, nullptr) << error;
     ASSERT_TRUE(controller->Reset(s, &error)) << error;
@@ -261,6 +263,29 @@ TEST(Methods, CountsTheEvaluationsWithSensitivitiesOfEachStage) {
     } else {
       EXPECT_GE(values_only, 0.25 * evaluations) << values_only;
     }
+  }
+}
+
+TEST(Methods, RejectsAnUnknownCeresSettingNamingTheField) {
+  const std::vector<std::pair<std::function<void(CeresSettings*)>, std::string>>
+      cases = {
+          {[](CeresSettings* c) { c->line_search_interpolation = "wolfe"; },
+           "ceres_line_search_interpolation"},
+          {[](CeresSettings* c) { c->trust_region = "newton"; },
+           "trust_region"},
+          {[](CeresSettings* c) { c->linear_solver = "sparse_schur"; },
+           "linear_solver"}};
+  EXPECT_TRUE(CeresSettings().IsValid(nullptr));
+  for (const auto& [change, field] : cases) {
+    MethodSpec spec;
+    std::string error;
+    ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
+    change(&spec.ceres);
+    EXPECT_FALSE(spec.ceres.IsValid(&error));
+    EXPECT_NE(error.find(field), std::string::npos) << error;
+    error.clear();
+    EXPECT_EQ(CreateController(spec, &error), nullptr) << field;
+    EXPECT_NE(error.find(field), std::string::npos) << error;
   }
 }
 

@@ -18,8 +18,33 @@
 #include <vector>
 
 #include "riskmpc/core/controller.h"
+#include "riskmpc/solvers/nlp_solver.h"
 
 namespace riskmpc {
+
+// How ceres_al and ceres_penalty configure Ceres, as a method carries it
+// into its controller; each field sets the NlpSolverOptions field named
+// beside it. The defaults are the presets'. The others give other iterates
+// and are there for studies (ablation --no_ceres_line_search,
+// --ceres_line_search_interpolation, --ceres_trust_region,
+// --ceres_linear_solver; docs/performance_notes.md).
+struct CeresSettings {
+  bool line_search = true;  // ceres_line_search
+  // ceres_line_search_interpolation: "cubic", "quadratic" or "bisection".
+  std::string line_search_interpolation = "cubic";
+  // trust_region: "levenberg_marquardt" or "dogleg".
+  std::string trust_region = "levenberg_marquardt";
+  // linear_solver: "dense_qr" or "dense_normal_cholesky".
+  std::string linear_solver = "dense_qr";
+
+  void ApplyTo(NlpSolverOptions* options) const;
+  // False, with the solver options' message, for a name they do not know.
+  bool IsValid(std::string* error) const;
+  bool operator==(const CeresSettings& other) const;
+  bool operator!=(const CeresSettings& other) const {
+    return !(*this == other);
+  }
+};
 
 struct MethodSpec {
   std::string name;         // as given: preset name or the combination
@@ -35,10 +60,7 @@ struct MethodSpec {
   // Floor on the lengthscales of the learned GPs (ego residual and
   // obstacles), in standardised input units; 0: none (the paper's fit).
   double min_lengthscale = 0.0;
-  // NlpSolverOptions::ceres_line_search (ceres_penalty and ceres_al).
-  bool ceres_line_search = true;
-  // NlpSolverOptions::ceres_line_search_interpolation.
-  std::string ceres_line_search_interpolation = "cubic";
+  CeresSettings ceres;  // ceres_penalty and ceres_al
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
