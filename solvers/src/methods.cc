@@ -168,13 +168,6 @@ bool CeresSettings::IsValid(std::string* error) const {
   return options.IsValid(error);
 }
 
-bool CeresSettings::operator==(const CeresSettings& other) const {
-  return line_search == other.line_search &&
-         line_search_interpolation == other.line_search_interpolation &&
-         trust_region == other.trust_region &&
-         linear_solver == other.linear_solver;
-}
-
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                              std::string* error) {
   if (spec.name == "path-follower") return std::make_unique<PathFollower>();

@@ -40,10 +40,6 @@ struct CeresSettings {
   void ApplyTo(NlpSolverOptions* options) const;
   // False, with the solver options' message, for a name they do not know.
   bool IsValid(std::string* error) const;
-  bool operator==(const CeresSettings& other) const;
-  bool operator!=(const CeresSettings& other) const {
-    return !(*this == other);
-  }
 };
 
 struct MethodSpec {
