@@ -40,7 +40,10 @@ struct NlpSolverOptions {
   double parameter_tolerance = 1e-8;
   // ceres_penalty / ceres_al: "levenberg_marquardt" or "dogleg".
   std::string trust_region = "levenberg_marquardt";
-  // ceres_penalty / ceres_al: "dense_qr" or "dense_normal_cholesky".
+  // ceres_penalty / ceres_al: "dense_qr" or "dense_normal_cholesky". The
+  // normal equations take less time and square the condition number; they
+  // give other iterates, so the presets keep the QR
+  // (docs/performance_notes.md measures both in closed loop).
   std::string linear_solver = "dense_qr";
   // ceres_penalty / ceres_al: Ceres' projected Armijo line search after
   // every trust-region step of the bounded problem. It evaluates the
