@@ -299,6 +299,14 @@ void BM_ReferenceProjection(benchmark::State& state) {
 }
 BENCHMARK(BM_ReferenceProjection)->Unit(benchmark::kMicrosecond);
 
+// The presets' Ceres settings with one of them changed, for a study.
+CeresSettings WithCeres(std::string CeresSettings::*field,
+                        const std::string& value) {
+  CeresSettings ceres;
+  ceres.*field = value;
+  return ceres;
+}
+
 void RegisterAll() {
   const std::vector<std::vector<int64_t>> sizes = {
       {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
@@ -327,8 +335,8 @@ void RegisterAll() {
   }
   // A study: the growth of the DR-UT-MPC solve with the trust-region step
   // from the normal equations (other iterates than the presets').
-  CeresSettings normal_equations;
-  normal_equations.linear_solver = "dense_normal_cholesky";
+  const CeresSettings normal_equations =
+      WithCeres(&CeresSettings::linear_solver, "dense_normal_cholesky");
   auto* cholesky = benchmark::RegisterBenchmark(
       "BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky", BM_Solve,
       "ut", "dr_cvar_bound", "ceres_al", normal_equations);
@@ -353,15 +361,14 @@ void RegisterAll() {
   // backtracking on values alone, so that a rejected candidate costs no
   // Jacobian; the dogleg trust region, which reuses its factorization after
   // a rejected step; the trust-region step from the normal equations.
-  std::vector<std::pair<std::string, CeresSettings>> studies(4);
-  studies[0].first = "quadratic_line_search";
-  studies[0].second.line_search_interpolation = "quadratic";
-  studies[1].first = "bisection_line_search";
-  studies[1].second.line_search_interpolation = "bisection";
-  studies[2].first = "dogleg_trust_region";
-  studies[2].second.trust_region = "dogleg";
-  studies[3].first = "dense_normal_cholesky";
-  studies[3].second.linear_solver = "dense_normal_cholesky";
+  const std::pair<std::string, CeresSettings> studies[] = {
+      {"quadratic_line_search",
+       WithCeres(&CeresSettings::line_search_interpolation, "quadratic")},
+      {"bisection_line_search",
+       WithCeres(&CeresSettings::line_search_interpolation, "bisection")},
+      {"dogleg_trust_region",
+       WithCeres(&CeresSettings::trust_region, "dogleg")},
+      {"dense_normal_cholesky", normal_equations}};
   for (const auto& [suffix, ceres] : studies) {
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(

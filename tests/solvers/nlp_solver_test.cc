@@ -210,30 +210,41 @@ class BrokenProblem final : public NlpProblem {
   int mode_;
 };
 
-// BoxProjection whose first Evaluate throws; later ones succeed, so a
-// solver that catches the exception can still evaluate the point it returns.
-class ThrowingOnceProblem final : public NlpProblem {
+// Another problem as it is; the wrappers below derive from it to change
+// Evaluate alone.
+class ForwardingProblem : public NlpProblem {
  public:
-  ThrowingOnceProblem()
-      : box_(Eigen::Vector2d(2.0, -3.0), Eigen::Vector2d(-1.0, -1.0),
-             Eigen::Vector2d(1.0, 1.0)) {}
-  int NumVariables() const override { return box_.NumVariables(); }
-  int NumResiduals() const override { return box_.NumResiduals(); }
-  int NumConstraints() const override { return box_.NumConstraints(); }
+  explicit ForwardingProblem(const NlpProblem& inner) : inner_(inner) {}
+  int NumVariables() const override { return inner_.NumVariables(); }
+  int NumResiduals() const override { return inner_.NumResiduals(); }
+  int NumConstraints() const override { return inner_.NumConstraints(); }
   void Bounds(double* lower, double* upper) const override {
-    box_.Bounds(lower, upper);
+    inner_.Bounds(lower, upper);
   }
+  bool Evaluate(const double* z, double* r, double* jr, double* c,
+                double* jc) const override {
+    return inner_.Evaluate(z, r, jr, c, jc);
+  }
+
+ private:
+  const NlpProblem& inner_;
+};
+
+// A problem whose first Evaluate throws; later ones succeed, so a solver
+// that catches the exception can still evaluate the point it returns.
+class ThrowingOnceProblem final : public ForwardingProblem {
+ public:
+  using ForwardingProblem::ForwardingProblem;
   bool Evaluate(const double* z, double* r, double* jr, double* c,
                 double* jc) const override {
     if (!thrown_) {
       thrown_ = true;
       throw std::runtime_error("evaluation exploded");
     }
-    return box_.Evaluate(z, r, jr, c, jc);
+    return ForwardingProblem::Evaluate(z, r, jr, c, jc);
   }
 
  private:
-  BoxProjection box_;
   mutable bool thrown_ = false;
 };
 
@@ -403,7 +414,10 @@ TEST_P(NlpSolverTest, RejectsAnInvalidProblemWithoutTouchingZ) {
 TEST_P(NlpSolverTest, ReportsAThrowingEvaluationAsFailedWithAFinitePoint) {
   auto solver = MakeSolver(GetParam());
   ASSERT_NE(solver, nullptr);
-  ThrowingOnceProblem problem;
+  const BoxProjection box(Eigen::Vector2d(2.0, -3.0),
+                          Eigen::Vector2d(-1.0, -1.0),
+                          Eigen::Vector2d(1.0, 1.0));
+  ThrowingOnceProblem problem(box);
   Eigen::VectorXd z = Eigen::Vector2d(0.5, 0.5);
   const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
   EXPECT_EQ(s.termination, SolverTermination::kFailed) << s.BriefReport();
@@ -685,25 +699,16 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
 
 // Counts the evaluations a solver asks of the problem, with and without the
 // residual Jacobian.
-class CountingProblem final : public NlpProblem {
+class CountingProblem final : public ForwardingProblem {
  public:
-  explicit CountingProblem(const NlpProblem& inner) : inner_(inner) {}
-  int NumVariables() const override { return inner_.NumVariables(); }
-  int NumResiduals() const override { return inner_.NumResiduals(); }
-  int NumConstraints() const override { return inner_.NumConstraints(); }
-  void Bounds(double* lower, double* upper) const override {
-    inner_.Bounds(lower, upper);
-  }
+  using ForwardingProblem::ForwardingProblem;
   bool Evaluate(const double* z, double* r, double* jr, double* c,
                 double* jc) const override {
     ++(jr != nullptr ? with_jacobian : without_jacobian);
-    return inner_.Evaluate(z, r, jr, c, jc);
+    return ForwardingProblem::Evaluate(z, r, jr, c, jc);
   }
   mutable int with_jacobian = 0;
   mutable int without_jacobian = 0;
-
- private:
-  const NlpProblem& inner_;
 };
 
 // Ceres' cubic backtracking needs the gradient at every line-search
