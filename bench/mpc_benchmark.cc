@@ -231,6 +231,8 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   std::vector<double> step_ms;
   int fallbacks = 0;
   long evaluations = 0, jacobian_evaluations = 0;
+  // The controller's own phases, summed over the timed steps.
+  double learn_ms = 0.0, forecast_ms = 0.0, solver_ms = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     std::unique_ptr<Controller> controller = CreateController(spec, &error);
@@ -255,6 +257,9 @@ void BM_ControlStep(benchmark::State& state, std::string method,
       fallbacks += report.fallback ? 1 : 0;
       evaluations += report.evaluations;
       jacobian_evaluations += report.jacobian_evaluations;
+      learn_ms += 1e3 * report.learn_time_s;
+      forecast_ms += 1e3 * report.forecast_time_s;
+      solver_ms += 1e3 * report.solver_time_s;
       sim.Step(u);
       state.ResumeTiming();
     }
@@ -275,6 +280,11 @@ void BM_ControlStep(benchmark::State& state, std::string method,
       n > 0 ? static_cast<double>(evaluations) / n : 0.0;
   state.counters["jacobian_evaluations"] =
       n > 0 ? static_cast<double>(jacobian_evaluations) / n : 0.0;
+  // Mean milliseconds per timed step in the window update with its refits,
+  // the obstacle forecast and the solver (means add up; medians do not).
+  state.counters["learn_ms"] = n > 0 ? learn_ms / n : 0.0;
+  state.counters["forecast_ms"] = n > 0 ? forecast_ms / n : 0.0;
+  state.counters["solver_ms"] = n > 0 ? solver_ms / n : 0.0;
 }
 
 // The reference path's projection as a control step asks for it: the

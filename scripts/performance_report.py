@@ -157,7 +157,8 @@ def render(raw, args):
             continue
         name = bm.get("run_name", bm["name"]).replace("/iterations:1", "")
         step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages",
-                                             "evaluations", "jacobian_evaluations")}
+                                             "evaluations", "jacobian_evaluations",
+                                             "learn_ms", "forecast_ms", "solver_ms")}
 
     def g(name):
         return med.get(name)
@@ -255,6 +256,30 @@ def render(raw, args):
         evs = "-" if ev is None or jev is None else f"{ev:.1f} ({jev:.1f})"
         lines.append(f"| {m.replace('BM_ControlStep/', '')} | {fmtv(v['median_ms'])} | {fmtv(v['p95_ms'])} | "
                      f"{fmtv(v['mean_ms'])} | {'-' if fb is None else f'{fb:.0f}'} | {evs} |")
+    # The controller's phases (means per timed step, so that they add up to
+    # the mean step); absent from benchmark JSON written before they existed.
+    phased = [m for m in sorted(step) if step[m].get("solver_ms") is not None]
+    if phased:
+        lines += ["", "## Where the control step goes (means per step)", "",
+                  "The controller times its phases (`StageReport`): the learning windows' update with any",
+                  "hyperparameter refits, the obstacle forecast, and the solver's `Solve`; \"rest\" is the stage's",
+                  "set-up (reference, lane corridor) and the checks of the returned plan. Means over the 150",
+                  "timed steps, median over the repetitions; each column's median is taken on its own, so a",
+                  "row need not add up exactly.", "",
+                  "| preset | mean step | learning | forecast | solver | rest |",
+                  "|---|---|---|---|---|---|"]
+        for m in phased:
+            v = step[m]
+            total = v.get("mean_ms")
+            parts = [v.get("learn_ms"), v.get("forecast_ms"), v.get("solver_ms")]
+            cells = []
+            for x in parts:
+                share = f" ({100 * x / total:.0f} %)" if total else ""
+                cells.append(f"{x:.2f} ms{share}")
+            rest = total - sum(parts) if total is not None else None
+            rest_cell = "-" if rest is None else f"{rest:.2f} ms"
+            lines.append(f"| {m.replace('BM_ControlStep/', '')} | {total:.2f} ms | "
+                         f"{' | '.join(cells)} | {rest_cell} |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
               "Each timed solve solves the next stage (the ego and the obstacle one control period on) from the",
               "shifted plan of a reference solve of the instance (budget 500 iterations), as the closed loop does;",

@@ -203,6 +203,9 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       }
       j["safety_loss"] = std::isfinite(loss) ? loss : 0.0;
       j["stage_time_ms"] = ms;
+      j["learn_ms"] = 1e3 * report.learn_time_s;
+      j["forecast_ms"] = 1e3 * report.forecast_time_s;
+      j["solver_ms"] = 1e3 * report.solver_time_s;
       j["fallback"] = report.fallback;
       j["termination"] = report.termination;
       j["iterations"] = report.iterations;

@@ -17,6 +17,24 @@ constexpr double kObstacleJump = 10.0;  // [m]
 // Below this speed the car counts as at rest for plan acceptance.
 constexpr double kRestSpeed = 0.1;  // [m/s]
 
+// Writes the wall time of its scope to *seconds when the scope ends.
+class StageTimer {
+ public:
+  explicit StageTimer(double* seconds)
+      : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
+  ~StageTimer() {
+    *seconds_ =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+            .count();
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double* seconds_;
+  std::chrono::steady_clock::time_point start_;
+};
+
 std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.3g", v);
@@ -308,7 +326,8 @@ Input MpcController::Compute(const std::vector<Observation>& history,
                              StageReport* report) {
   StageReport local;
   if (report == nullptr) report = &local;
-  const auto t0 = std::chrono::steady_clock::now();
+  // The stage's wall time on every return, the fallbacks' included.
+  const StageTimer stage_timer(&report->solve_time_s);
   const Observation& obs = history.back();
   const int K = options_.problem.horizon;
   if (!AllFinite(obs)) {
@@ -319,7 +338,10 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     report->message = "not reset (or the last Reset failed); ";
     return Fallback(obs, report);
   }
-  if (options_.learning) Learn(history, report);
+  if (options_.learning) {
+    const StageTimer timer(&report->learn_time_s);
+    Learn(history, report);
+  }
   const bool learned = options_.learning && learning_active_;
   report->learning = learned;
 
@@ -330,7 +352,13 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   stage.propagation.loss = loss_.get();
   stage.propagation.x0 = obs.ego;
   stage.propagation.horizon = K;
-  if (!ForecastObstacles(obs, learned, &stage.propagation.obstacles, &error)) {
+  bool forecast;
+  {
+    const StageTimer timer(&report->forecast_time_s);
+    forecast =
+        ForecastObstacles(obs, learned, &stage.propagation.obstacles, &error);
+  }
+  if (!forecast) {
     report->message += "obstacle forecast failed: " + error + "; ";
     return Fallback(obs, report);
   }
@@ -368,7 +396,11 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   const int propagations_before = problem.num_propagations();
   const int sensitivities_before =
       problem.num_propagations_with_sensitivities();
-  const SolverSummary summary = solver_->Solve(problem, z.data(), &warm_);
+  SolverSummary summary;
+  {
+    const StageTimer timer(&report->solver_time_s);
+    summary = solver_->Solve(problem, z.data(), &warm_);
+  }
   report->evaluations = problem.num_propagations() - propagations_before;
   report->jacobian_evaluations =
       problem.num_propagations_with_sensitivities() - sensitivities_before;
@@ -473,9 +505,6 @@ Input MpcController::Compute(const std::vector<Observation>& history,
     }
     report->predicted_obstacles.push_back(po);
   }
-  report->solve_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-          .count();
   return u;
 }
 

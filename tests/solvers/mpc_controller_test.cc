@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <utility>
@@ -158,6 +160,73 @@ TEST(MpcController, BrakesOnANonFiniteObservation) {
   EXPECT_TRUE(report.fallback);
   EXPECT_TRUE(u.allFinite());
   EXPECT_NE(report.message.find("non-finite"), std::string::npos);
+}
+
+// The phases of a stage are timed inside its wall time: the window update
+// (and the hyperparameter fit once the windows are full), the obstacle
+// forecast and the solve; a learning-free controller spends none on
+// learning, and a stage that falls back before solving still reports its
+// own time.
+TEST(MpcController, ReportsWhereTheStageTimeWent) {
+  const Scenario s = Load("static_obstacle");
+  for (const bool learning : {false, true}) {
+    MpcController::Options o;
+    o.learning = learning;
+    o.window = 5;  // the windows fill, and the GPs are fitted, at stage 5
+    o.problem.horizon = 10;
+    MpcController controller(o);
+    std::string error;
+    ASSERT_TRUE(controller.Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    double fit_stage_learn = 0.0, other_learn_max = 0.0;
+    for (int step = 0; step < 8; ++step) {
+      history.push_back(sim.Observe());
+      StageReport r;
+      const auto start = std::chrono::steady_clock::now();
+      const Input u = controller.Compute(history, &r);
+      const double outside = std::chrono::duration<double>(
+                                 std::chrono::steady_clock::now() - start)
+                                 .count();
+      ASSERT_TRUE(u.allFinite());
+      EXPECT_GT(r.solve_time_s, 0.0) << step;
+      EXPECT_LE(r.solve_time_s, outside) << step;
+      EXPECT_GT(r.solver_time_s, 0.0) << step;
+      EXPECT_GT(r.forecast_time_s, 0.0) << step;
+      EXPECT_GE(r.learn_time_s, 0.0) << step;
+      EXPECT_LE(r.learn_time_s + r.forecast_time_s + r.solver_time_s,
+                r.solve_time_s)
+          << step;
+      if (!learning) {
+        EXPECT_EQ(r.learn_time_s, 0.0) << step;
+      } else if (step == 5) {
+        EXPECT_TRUE(r.learning) << r.message;
+        fit_stage_learn = r.learn_time_s;
+      } else if (step >= 1) {
+        EXPECT_GT(r.learn_time_s, 0.0) << step;  // the windows still move
+        other_learn_max = std::max(other_learn_max, r.learn_time_s);
+      }
+      sim.Step(u);
+    }
+    // Fitting the hyperparameters of eight GPs costs more than any stage's
+    // window update.
+    if (learning) {
+      EXPECT_GT(fit_stage_learn, other_learn_max);
+    }
+  }
+  // A stage that falls back before any solve: its own time, no phase.
+  MpcController controller(VanillaOptions());
+  std::string error;
+  ASSERT_TRUE(controller.Reset(s, &error)) << error;
+  Simulator sim(s, 0);
+  Observation obs = sim.Observe();
+  obs.ego[kV] = NAN;
+  StageReport r;
+  controller.Compute({obs}, &r);
+  EXPECT_TRUE(r.fallback);
+  EXPECT_GT(r.solve_time_s, 0.0);
+  EXPECT_EQ(r.solver_time_s, 0.0);
+  EXPECT_EQ(r.forecast_time_s, 0.0);
 }
 
 TEST(Methods, ParsesPresetsCombinationsAndRejectsUnknownParts) {

@@ -30,6 +30,13 @@ struct PredictedObstacle {
 
 struct StageReport {
   double solve_time_s = 0.0;  // controller wall time for this stage
+  // Where solve_time_s went, for controllers that learn and optimise (wall
+  // time; zero for a phase not run): the window update with any
+  // hyperparameter refits, the obstacle forecast, and the solver's Solve.
+  // The rest is the stage's set-up and the checks of the returned plan.
+  double learn_time_s = 0.0;
+  double forecast_time_s = 0.0;
+  double solver_time_s = 0.0;
   int iterations = 0;
   int evaluations = 0;  // model evaluations (propagations) by the solve
   int jacobian_evaluations = 0;  // those of them with sensitivities
