@@ -139,7 +139,7 @@ def machine_line(raw):
         return "not recorded in the JSON"
     detail = [f"family {m['family']} model {m['model_number']}"] if "family" in m else []
     detail += [m[k] for k in ("vector", "caches") if m.get(k)]
-    return f"{m['cores']} cores, {m['model']} ({'; '.join(detail)})"
+    return f"{m['cores']} cores, {m['model']}" + (f" ({'; '.join(detail)})" if detail else "")
 
 
 def render(raw, args):

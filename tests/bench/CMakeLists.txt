@@ -14,3 +14,12 @@ if(RISKMPC_SYSTEM_PYTHON3)
   set_tests_properties(CompareAblations.PairsRunsAndTestsTheDiscordantOnes
                        PROPERTIES LABELS bench)
 endif()
+
+# scripts/performance_report.py, the page of docs/performance.md.
+if(RISKMPC_SYSTEM_PYTHON3)
+  add_test(NAME PerformanceReport.RendersVerdictsRatiosAndPhases
+           COMMAND ${RISKMPC_SYSTEM_PYTHON3}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/performance_report_test.py)
+  set_tests_properties(PerformanceReport.RendersVerdictsRatiosAndPhases
+                       PROPERTIES LABELS bench)
+endif()

@@ -1,0 +1,139 @@
+#!/usr/bin/python3
+"""Tests of scripts/performance_report.py: the page rendered from hand-made
+benchmark JSON, whose verdicts and ratios are computed here by hand."""
+import json
+import os
+import subprocess
+import tempfile
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCRIPT = os.path.join(ROOT, "scripts", "performance_report.py")
+
+
+def bench(name, time, unit="us", aggregate="median", **counters):
+    row = {"name": f"{name}_{aggregate}", "run_name": name, "aggregate_name": aggregate,
+           "real_time": time, "time_unit": unit}
+    row.update(counters)
+    return row
+
+
+def step(preset, median_ms, mean_ms=None, phases=True, **counters):
+    """A BM_ControlStep median row, and a mean row that must be ignored."""
+    name = f"BM_ControlStep/{preset}/iterations:1"
+    mean_ms = median_ms if mean_ms is None else mean_ms
+    c = {"median_ms": median_ms, "p95_ms": 2 * median_ms, "mean_ms": mean_ms,
+         "fallback_stages": 3.0, "evaluations": 10.0, "jacobian_evaluations": 9.0}
+    if phases:
+        c.update(learn_ms=0.1 * mean_ms, forecast_ms=0.05 * mean_ms, solver_ms=0.8 * mean_ms)
+    c.update(counters)
+    wrong = dict(c, median_ms=1e6, mean_ms=1e6)
+    return [bench(name, 1.0, "ms", **c), bench(name, 1.0, "ms", "mean", **wrong)]
+
+
+def raw_run(dr_ms=4.0, vanilla_ms=1.0, ipopt_ms=50.0, phases=True, k60_ms=8.0,
+            exact_us=1.0, sparse_us=2.0):
+    steps = []
+    for preset, t in (("dr-ut-mpc", dr_ms), ("vanilla-mpc", vanilla_ms),
+                      ("dr-ut-mpc@ipopt", ipopt_ms), ("dr-ut-mpc@ceres_penalty", 6.0),
+                      ("dr-ut-mpc@sqp", 5.0), ("dr-ut-mpc@sqp:2", 2.0)):
+        steps += step(preset, t, phases=phases)
+    solve = "BM_Solve/ut/dr_cvar_bound/ceres_al"
+    return {
+        "mpc_steps": {"benchmarks": steps},
+        # K = 30 in microseconds, K = 60 in milliseconds: the units convert.
+        "mpc_solve": {"benchmarks": [
+            bench(f"{solve}/K:30/M:50", 4000.0, iterations=20.0, reference_iterations=17.0,
+                  reference_converged=1.0),
+            bench(f"{solve}/K:30/M:50", 1.0, aggregate="mean"),
+            bench(f"{solve}/K:60/M:50", k60_ms, "ms", iterations=20.0,
+                  reference_iterations=500.0, reference_converged=0.0),
+            bench(f"{solve}/K:30/M:200", 24.0, "ms"),
+            bench("BM_Propagate/ut/K:30/M:50", 300.0),
+        ]},
+        "gp": {"benchmarks": [
+            bench("BM_GpPredictJacobians/M:50", exact_us * 1000.0, "ns"),
+            bench("BM_SparseGpPredictJacobians/m:50", sparse_us),
+        ]},
+        "options": {"build": "build", "min_time": "0.05", "repetitions": 5},
+        "machine": {"cores": 2, "model": "Test CPU"},
+    }
+
+
+def render(raw):
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "run.json")
+        with open(path, "w") as f:
+            json.dump(raw, f)
+        out = os.path.join(d, "page.md")
+        subprocess.run(["/usr/bin/python3", SCRIPT, "--from_json", path, "--out", out,
+                        "--notes", os.path.join(d, "no_notes.md")],
+                       check=True, capture_output=True, text=True)
+        with open(out) as f:
+            return f.read()
+
+
+def row(page, start):
+    lines = [l for l in page.splitlines() if l.startswith(start)]
+    assert len(lines) == 1, (start, lines)
+    return lines[0]
+
+
+class Verdicts(unittest.TestCase):
+    def test_targets_met_at_and_below_their_bounds(self):
+        # 5 ms exactly, IPOPT exactly 10x, DR-UT exactly 5x Vanilla: met.
+        page = render(raw_run(dr_ms=5.0, vanilla_ms=1.0, ipopt_ms=50.0, k60_ms=8.8,
+                              exact_us=1.0, sparse_us=2.0))
+        self.assertTrue(row(page, "| DR-UT-MPC control step").endswith("| 5.00 ms | met |"))
+        self.assertIn("= 10.00x | met |", row(page, "| `ceres_al` >= 10x"))
+        self.assertIn("5.00 ms / 1.00 ms = 5.00x | met |", row(page, "| DR-UT-MPC per step <= 5x"))
+        # 8.8 ms against 4000 us: 2.20x.
+        self.assertIn("8.80 ms / 4.00 ms = 2.20x | met |", row(page, "| K = 60 <= 2.2x"))
+        self.assertIn("24.00 ms / 4.00 ms = 6.00x | met |", row(page, "| M = 200 <= 6x"))
+        # 1000 ns is 1.0 us.
+        self.assertIn("2.0 us / 1.0 us = 2.00x | met |", row(page, "| sparse GP"))
+
+    def test_targets_not_met_just_above_their_bounds(self):
+        page = render(raw_run(dr_ms=5.01, vanilla_ms=1.0, ipopt_ms=50.0, k60_ms=8.9,
+                              exact_us=1.0, sparse_us=2.1))
+        self.assertTrue(row(page, "| DR-UT-MPC control step").endswith("**not met** |"))
+        self.assertIn("**not met**", row(page, "| `ceres_al` >= 10x"))  # 9.98x
+        self.assertIn("= 5.01x | **not met** |", row(page, "| DR-UT-MPC per step <= 5x"))
+        self.assertIn("= 2.23x | **not met** |", row(page, "| K = 60 <= 2.2x"))
+        self.assertIn("= 2.10x | **not met** |", row(page, "| sparse GP"))
+
+    def test_uses_the_median_aggregates_only(self):
+        page = render(raw_run())
+        # The mean rows carry 1e6 ms steps and a 1 us K = 30 solve.
+        self.assertIn("| dr-ut-mpc | 4.00 ms | 8.00 ms | 4.00 ms | 3 | 10.0 (9.0) |", page)
+        self.assertIn("| 30 | 50 | 4.00 ms | 20.0 | 17 (c) |", page)
+        self.assertIn("| 60 | 50 | 8.00 ms | 20.0 | 500 (n) |", page)
+
+
+class Header(unittest.TestCase):
+    def test_names_the_machine_and_the_command_of_the_run(self):
+        page = render(raw_run())
+        self.assertIn("Machine: 2 cores, Test CPU; shared", page)
+        raw = raw_run()
+        raw["machine"].update(family="26", model_number="2", vector="AVX-512")
+        self.assertIn("Machine: 2 cores, Test CPU (family 26 model 2; AVX-512); shared",
+                      render(raw))
+        self.assertIn("--build build --min_time 0.05 --repetitions 5`", page)
+
+
+class Phases(unittest.TestCase):
+    def test_tabulates_each_phase_and_the_rest_of_the_mean_step(self):
+        page = render(raw_run(dr_ms=4.0))
+        self.assertIn("## Where the control step goes (means per step)", page)
+        # 10 %, 5 % and 80 % of the 4 ms mean step; the rest is 0.2 ms.
+        self.assertIn("| dr-ut-mpc | 4.00 ms | 0.40 ms (10 %) | 0.20 ms (5 %) | "
+                      "3.20 ms (80 %) | 0.20 ms |", page)
+
+    def test_leaves_the_table_out_for_runs_without_the_counters(self):
+        page = render(raw_run(phases=False))
+        self.assertNotIn("Where the control step goes", page)
+        self.assertIn("| dr-ut-mpc | 4.00 ms |", page)  # the rest is still there
+
+
+if __name__ == "__main__":
+    unittest.main()
