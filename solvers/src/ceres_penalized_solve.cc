@@ -53,7 +53,9 @@ class PenalizedCostFunction final : public ceres::CostFunction {
       if (all_free_) {
         jacobian.topRows(nr) = p->residual_jacobian;
       } else {
-        jacobian.topRows(nr) = p->residual_jacobian(Eigen::all, free_);
+        for (int r = 0; r < nr; ++r) {
+          FreeColumns(p->residual_jacobian.row(r).data(), 1.0, jacobian, r);
+        }
       }
     }
     for (int i = 0; i < nc; ++i) {
@@ -66,7 +68,8 @@ class PenalizedCostFunction final : public ceres::CostFunction {
         } else if (all_free_) {
           jacobian.row(nr + i) = sqrt_rho_ * p->constraint_jacobian.row(i);
         } else {
-          jacobian.row(nr + i) = sqrt_rho_ * p->constraint_jacobian(i, free_);
+          FreeColumns(p->constraint_jacobian.row(i).data(), sqrt_rho_, jacobian,
+                      nr + i);
         }
       }
     }
@@ -74,6 +77,17 @@ class PenalizedCostFunction final : public ceres::CostFunction {
   }
 
  private:
+  // Row `row` of the Jacobian in the free variables: scale times the free
+  // entries of a full row. A loop, not an indexed view: Eigen's view of
+  // the std::vector of indices copies it, an allocation per row.
+  void FreeColumns(const double* full_row, double scale,
+                   Eigen::Map<RowMajorMatrix>& jacobian, int row) const {
+    const int nf = static_cast<int>(free_.size());
+    double* out = &jacobian(row, 0);
+    // scale * x is x itself for scale 1, so the residual rows are copies.
+    for (int j = 0; j < nf; ++j) out[j] = scale * full_row[free_[j]];
+  }
+
   NlpEvaluator* evaluator_;
   double sqrt_rho_;
   const Eigen::VectorXd& shift_;

@@ -8,6 +8,20 @@ namespace riskmpc {
 namespace internal {
 namespace {
 
+// The messages of the solves that end early, and of the same with their
+// best iterate accepted: static strings, so that a solve allocates nothing.
+constexpr char kNonFinite[] = "dense QP: non-finite iterate";
+constexpr char kNonFiniteBest[] =
+    "dense QP: non-finite iterate, best iterate accepted";
+constexpr char kNotPositiveDefinite[] =
+    "dense QP: the Newton matrix is not positive definite";
+constexpr char kNotPositiveDefiniteBest[] =
+    "dense QP: the Newton matrix is not positive definite, best iterate "
+    "accepted";
+constexpr char kIterationCap[] = "dense QP: iteration cap reached";
+constexpr char kIterationCapBest[] =
+    "dense QP: iteration cap reached, best iterate accepted";
+
 double InfNorm(const Eigen::VectorXd& v) {
   return v.size() > 0 ? v.lpNorm<Eigen::Infinity>() : 0.0;
 }
@@ -75,15 +89,20 @@ DenseQp::Result DenseQp::Solve(
   }
   zu_.setOnes(nu);
   zl_.setOnes(nl);
-  Eigen::VectorXd ax = m > 0 ? Eigen::VectorXd(A * x_) : Eigen::VectorXd();
-  s_ = (ax - b).cwiseMax(0.0).array() + 1.0;
-  t1_ = b - ax + s_;
+  if (m > 0) {
+    ax_.noalias() = A * x_;
+  } else {
+    ax_.resize(0);
+  }
+  s_ = (ax_ - b).cwiseMax(0.0).array() + 1.0;
+  t1_ = b - ax_ + s_;
   const double y_start = std::min(1.0, 0.5 * w);
   y1_.setConstant(m, y_start);
   y2_.setConstant(m, w - y_start);
 
   // Row order and groups for the update of A^T S A (see the header).
-  std::vector<int> prefix(m, 0);
+  std::vector<int>& prefix = prefix_;
+  prefix.assign(m, 0);
   for (int r = 0; r < m; ++r) {
     for (int c = n - 1; c >= 0; --c) {
       if (A(r, c) != 0.0) {
@@ -92,10 +111,13 @@ DenseQp::Result DenseQp::Solve(
       }
     }
   }
+  // Rows by prefix length, ties in row order: a counting sort (prefixes
+  // are 0..n), the order of a stable sort without its temporary buffer.
+  prefix_start_.assign(n + 2, 0);
+  for (int r = 0; r < m; ++r) ++prefix_start_[prefix[r] + 1];
+  for (int c = 0; c <= n; ++c) prefix_start_[c + 1] += prefix_start_[c];
   order_.resize(m);
-  for (int r = 0; r < m; ++r) order_[r] = r;
-  std::stable_sort(order_.begin(), order_.end(),
-                   [&](int a, int c) { return prefix[a] < prefix[c]; });
+  for (int r = 0; r < m; ++r) order_[prefix_start_[prefix[r]]++] = r;
   sorted_a_.resize(m, n);
   for (int r = 0; r < m; ++r) sorted_a_.row(r) = A.row(order_[r]);
   group_end_.clear();
@@ -112,7 +134,7 @@ DenseQp::Result DenseQp::Solve(
   const double scale_g = 1.0 + InfNorm(g);
   const double scale_b = 1.0 + InfNorm(b);
   const double tol = options_.tolerance;
-  Eigen::VectorXd rc1, rc2, rcu, rcl;
+  Eigen::VectorXd &rc1 = rc1_, &rc2 = rc2_, &rcu = rcu_, &rcl = rcl_;
   double best_error = std::numeric_limits<double>::infinity();
   int stall = 0;  // iterations since the KKT error last fell by 10 %
   for (int it = 0; it < options_.max_iterations; ++it) {
@@ -141,7 +163,7 @@ DenseQp::Result DenseQp::Solve(
     const double gap = t1_.dot(y1_) + s_.dot(y2_) + tu_.dot(zu_) + tl_.dot(zl_);
     const double mu = num_pairs > 0 ? gap / num_pairs : 0.0;
     if (!std::isfinite(mu) || !rx_.allFinite()) {
-      result.message = "dense QP: non-finite iterate";
+      result.message = kNonFinite;
       return Best(best_error, result);
     }
     const double primal = std::max({InfNorm(r1_), InfNorm(ru_), InfNorm(rl_)});
@@ -151,9 +173,10 @@ DenseQp::Result DenseQp::Solve(
                   MaxProduct(tu_, zu_), MaxProduct(tl_, zl_)});
     // Dual residual relative to the terms it balances, so that round-off
     // in A^T y at large multipliers does not block convergence.
+    hx_.noalias() = H.selfadjointView<Eigen::Lower>() * x_;
+    if (m > 0) aty_.noalias() = A.transpose() * y1_;
     const double scale_x =
-        scale_g + std::max(InfNorm(H.selfadjointView<Eigen::Lower>() * x_),
-                           m > 0 ? InfNorm(A.transpose() * y1_) : 0.0);
+        scale_g + std::max(InfNorm(hx_), m > 0 ? InfNorm(aty_) : 0.0);
     const double error =
         std::max({InfNorm(rx_) / scale_x, InfNorm(rs_) / (1.0 + w),
                   primal / scale_b, worst_pair / scale_g});
@@ -208,7 +231,7 @@ DenseQp::Result DenseQp::Solve(
       m_.diagonal().array() += shift;
       llt_.compute(m_);
       if (llt_.info() != Eigen::Success) {
-        result.message = "dense QP: the Newton matrix is not positive definite";
+        result.message = kNotPositiveDefinite;
         return Best(best_error, result);
       }
     }
@@ -253,7 +276,7 @@ DenseQp::Result DenseQp::Solve(
     zl_ += alpha * dzl_;
   }
   result.iterations = options_.max_iterations;
-  result.message = "dense QP: iteration cap reached";
+  result.message = kIterationCap;
   return Best(best_error, result);
 }
 
@@ -264,7 +287,10 @@ DenseQp::Result DenseQp::Best(double best_error, Result result) {
     s_ = best_s_;
     y1_ = best_y1_;
     result.ok = true;
-    result.message += ", best iterate accepted";
+    result.message = result.message == kNonFinite ? kNonFiniteBest
+                     : result.message == kNotPositiveDefinite
+                         ? kNotPositiveDefiniteBest
+                         : kIterationCapBest;
   }
   return result;
 }
@@ -276,13 +302,11 @@ void DenseQp::Direction(const RowMajorMatrix& A, const Eigen::VectorXd& rc1,
   const int nu = static_cast<int>(upper_.size());
   const int nl = static_cast<int>(lower_.size());
   // Eliminate t1, y1, s, y2 and the bound pairs (see the header).
-  const Eigen::VectorXd p1 =
-      ((y1_.array() * r1_.array() - rc1.array()) / t1_.array()).matrix();
-  const Eigen::VectorXd q1 =
-      (p1.array() - rc2.array() / s_.array() - rs_.array()).matrix();
-  const Eigen::VectorXd e1 =
-      (p1.array() - w1_.array() / d_.array() * q1.array()).matrix();
-  Eigen::VectorXd rhs = -rx_;
+  Eigen::VectorXd &p1 = p1_, &q1 = q1_, &e1 = e1_, &rhs = rhs_;
+  p1 = ((y1_.array() * r1_.array() - rc1.array()) / t1_.array()).matrix();
+  q1 = (p1.array() - rc2.array() / s_.array() - rs_.array()).matrix();
+  e1 = (p1.array() - w1_.array() / d_.array() * q1.array()).matrix();
+  rhs = -rx_;
   if (m > 0) rhs.noalias() -= A.transpose() * e1;
   for (int j = 0; j < nu; ++j) {
     rhs[upper_[j]] -= (zu_[j] * ru_[j] - rcu[j]) / tu_[j];
@@ -291,7 +315,12 @@ void DenseQp::Direction(const RowMajorMatrix& A, const Eigen::VectorXd& rc1,
     rhs[lower_[j]] += (zl_[j] * rl_[j] - rcl[j]) / tl_[j];
   }
   dx_ = llt_.solve(rhs);
-  Eigen::VectorXd adx = m > 0 ? Eigen::VectorXd(A * dx_) : Eigen::VectorXd();
+  Eigen::VectorXd& adx = adx_;
+  if (m > 0) {
+    adx.noalias() = A * dx_;
+  } else {
+    adx.resize(0);
+  }
   ds_ = ((w1_.array() * adx.array() + q1.array()) / d_.array()).matrix();
   dy1_ = (w1_.array() * (adx - ds_).array() + p1.array()).matrix();
   dt1_ = -r1_ - adx + ds_;

@@ -43,7 +43,7 @@ class DenseQp {
   struct Result {
     bool ok = false;
     int iterations = 0;
-    std::string message;
+    const char* message = "";  // a static string: a solve allocates nothing
   };
 
   DenseQp() = default;
@@ -51,7 +51,9 @@ class DenseQp {
 
   // H must be symmetric positive definite (only its lower triangle is read);
   // lo <= hi componentwise, entries may be -+infinity. Works in place in the
-  // object's buffers, which keep their capacity between calls.
+  // object's buffers, which keep their capacity between calls: a solve of
+  // the sizes of the one before allocates nothing (test
+  // DenseQp.AllocatesNothingOnceItsBuffersHaveTheirSizes).
   Result Solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g,
                const RowMajorMatrix& A, const Eigen::VectorXd& b,
                const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
@@ -92,6 +94,13 @@ class DenseQp {
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::VectorXd best_x_, best_s_, best_y1_;
   Eigen::VectorXd dx_, ds_, dt1_, dy1_, dy2_, dtu_, dzu_, dtl_, dzl_;
+  // Scratch of Solve and Direction, members so that they keep their
+  // capacity: A x at the start, the length of each row's nonzero prefix,
+  // the complementarity right-hand sides, H x and A^T y1 for the dual
+  // residual's scale, and the eliminated system's vectors.
+  Eigen::VectorXd ax_, rc1_, rc2_, rcu_, rcl_, hx_, aty_;
+  std::vector<int> prefix_, prefix_start_;
+  Eigen::VectorXd p1_, q1_, e1_, rhs_, adx_;
 };
 
 }  // namespace internal

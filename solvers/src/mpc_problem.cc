@@ -251,7 +251,9 @@ bool MpcProblem::Evaluate(const double* z, double* residuals,
         worst = std::max(worst, rho);
         if (constraints) constraints[row] = rho;
         if (constraint_jacobian) {
-          jc_u.row(row) = risk_gradient_.transpose() * st[k].loss_jacobians[j];
+          // noalias: into the row itself, not through a temporary.
+          jc_u.row(row).noalias() =
+              risk_gradient_.transpose() * st[k].loss_jacobians[j];
         }
         ++row;
       }

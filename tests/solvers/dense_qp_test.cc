@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "allocation_counter.h"
+
 namespace riskmpc {
 namespace internal {
 namespace {
@@ -166,7 +168,7 @@ TEST(DenseQp, ConvergesOnAnMpcStepWhereFullStepsCycled) {
   DenseQp qp;
   const DenseQp::Result r = qp.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, p.w);
   ASSERT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(r.message, "dense QP: converged");
+  EXPECT_STREQ(r.message, "dense QP: converged");
   EXPECT_LT(r.iterations, 40);
   const Eigen::VectorXd& x = qp.x();
   const Eigen::VectorXd& y = qp.multipliers();
@@ -208,6 +210,55 @@ TEST(DenseQp, MinimisesTheL1ViolationOfInconsistentConstraints) {
   EXPECT_NEAR(qp.slacks()[1], 1.0, 1e-7);
 }
 
+// The sqp solver calls the QP several times per control step; once its
+// buffers have their sizes, a solve (to convergence, or ending at the
+// iteration cap with its best iterate) allocates nothing. The first solve,
+// which sizes them, does.
+TEST(DenseQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
+  if (!testing_support::AllocationCountingAvailable()) {
+    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
+  }
+  const int n = 12, m = 20;
+  std::srand(3);
+  RowMajorMatrix A = Eigen::MatrixXd::Random(m, n);
+  const Eigen::VectorXd lo = Eigen::VectorXd::Constant(n, -0.3);
+  const Eigen::VectorXd hi = Eigen::VectorXd::Constant(n, 0.4);
+  DenseQp qp;
+  for (int round = 0; round < 3; ++round) {
+    const Eigen::MatrixXd H = RandomSpd(n, 20 + round);
+    const Eigen::VectorXd g = 3.0 * Eigen::VectorXd::Random(n);
+    // Some constraints violated at x = 0: the elastic slacks are used.
+    const Eigen::VectorXd b = Eigen::VectorXd::Random(m);
+    long allocations;
+    DenseQp::Result r;
+    {
+      testing_support::AllocationCounter counter;
+      r = qp.Solve(H, g, A, b, lo, hi, 1e4);
+      allocations = counter.count();
+    }
+    ASSERT_TRUE(r.ok) << r.message;
+    if (round == 0) {
+      EXPECT_GT(allocations, 0);  // sizing the buffers: the count works
+    } else {
+      EXPECT_EQ(allocations, 0) << "round " << round;
+    }
+  }
+  DenseQp::Options capped;
+  capped.max_iterations = 3;
+  capped.acceptable_tolerance = 1e6;  // the best iterate is taken
+  DenseQp short_qp(capped);
+  const Eigen::MatrixXd H = RandomSpd(n, 30);
+  const Eigen::VectorXd g = Eigen::VectorXd::Random(n);
+  const Eigen::VectorXd b = Eigen::VectorXd::Random(m);
+  short_qp.Solve(H, g, A, b, lo, hi, 1e4);
+  testing_support::AllocationCounter counter;
+  const DenseQp::Result r = short_qp.Solve(H, g, A, b, lo, hi, 1e4);
+  EXPECT_TRUE(r.ok);
+  EXPECT_STREQ(r.message,
+               "dense QP: iteration cap reached, best iterate accepted");
+  EXPECT_EQ(counter.count(), 0);
+}
+
 TEST(DenseQp, RejectsInconsistentDimensionsWithAMessage) {
   DenseQp qp;
   const DenseQp::Result r =
@@ -215,7 +266,7 @@ TEST(DenseQp, RejectsInconsistentDimensionsWithAMessage) {
                RowMajorMatrix(0, 3), Eigen::VectorXd(0),
                Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3), 1.0);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.message.find("dimensions"), std::string::npos);
+  EXPECT_NE(std::string(r.message).find("dimensions"), std::string::npos);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 
+#include "allocation_counter.h"
 #include "riskmpc/core/kinematic_bicycle.h"
 #include "riskmpc/core/safety_loss.h"
 #include "riskmpc/solvers/nlp_solver.h"
@@ -140,6 +141,52 @@ TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
   for (int i = 0; i < n; ++i)
     z[i] = (i % 2 == 0) ? 0.3 * std::sin(i) : 0.02 * std::cos(i);
   ExpectJacobiansMatchCentralDifferences(problem, z);
+}
+
+// An evaluation with or without Jacobians allocates nothing once the
+// problem's workspace has its sizes (the first evaluation of each kind
+// sizes it), for every propagator: solvers evaluate tens of times per
+// control step.
+TEST_P(MpcProblemTest, EvaluatesWithoutAllocatingOnceSized) {
+  if (!testing_support::AllocationCountingAvailable()) {
+    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
+  }
+  std::string error;
+  auto prop = CreatePropagator(GetParam(), PropagatorOptions(), &error);
+  ASSERT_TRUE(prop) << error;
+  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
+  ASSERT_TRUE(risk) << error;
+  auto in = MakeInstance(true, true);
+  MpcProblemOptions o = Options();
+  o.expected_cost = true;
+  MpcProblem problem(*prop, *risk, o);
+  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+  const int n = problem.NumVariables(), nr = problem.NumResiduals(),
+            nc = problem.NumConstraints();
+  RowMatrix jr(nr, n), jc(nc, n);
+  Eigen::VectorXd z(n), r(nr), c(nc);
+  for (int round = 0; round < 3; ++round) {
+    for (int i = 0; i < n; ++i) {
+      z[i] = (i % 2 == 0) ? 0.3 * std::sin(i + round) : 0.02 * std::cos(i);
+    }
+    for (const bool with_jacobians : {true, false}) {
+      long allocations;
+      {
+        testing_support::AllocationCounter counter;
+        ASSERT_TRUE(problem.Evaluate(
+            z.data(), r.data(), with_jacobians ? jr.data() : nullptr, c.data(),
+            with_jacobians ? jc.data() : nullptr));
+        allocations = counter.count();
+      }
+      if (round == 0 && with_jacobians) {
+        EXPECT_GT(allocations, 0);  // sizing the workspace: the count works
+      } else if (round > 0) {
+        EXPECT_EQ(allocations, 0)
+            << "round " << round << (with_jacobians ? " with" : " without")
+            << " Jacobians";
+      }
+    }
+  }
 }
 
 // Steering that saturates for a few stages and comes back: the Jacobian's
