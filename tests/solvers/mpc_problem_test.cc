@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 
 #include "allocation_counter.h"
 #include "riskmpc/core/kinematic_bicycle.h"
@@ -123,19 +124,35 @@ void ExpectJacobiansMatchCentralDifferences(const MpcProblem& problem,
   }
 }
 
+// The learned instance with an obstacle and the expected cost, under the
+// DR-CVaR bound and the propagator `propagation`; the problem refers to the
+// plugins and the instance, which it owns alongside.
+struct LearnedProblem {
+  std::unique_ptr<Propagator> propagator;
+  std::unique_ptr<RiskMeasure> risk;
+  std::unique_ptr<Instance> instance;
+  std::unique_ptr<MpcProblem> problem;
+};
+
+void MakeLearnedProblem(const std::string& propagation, LearnedProblem* out) {
+  std::string error;
+  out->propagator = CreatePropagator(propagation, PropagatorOptions(), &error);
+  ASSERT_TRUE(out->propagator) << error;
+  out->risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
+  ASSERT_TRUE(out->risk) << error;
+  out->instance = MakeInstance(true, true);
+  MpcProblemOptions o = Options();
+  o.expected_cost = true;
+  out->problem = std::make_unique<MpcProblem>(*out->propagator, *out->risk, o);
+  ASSERT_TRUE(out->problem->SetStage(out->instance->stage, &error)) << error;
+}
+
 class MpcProblemTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
-  std::string error;
-  auto prop = CreatePropagator(GetParam(), PropagatorOptions(), &error);
-  ASSERT_TRUE(prop) << error;
-  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
-  ASSERT_TRUE(risk) << error;
-  auto in = MakeInstance(true, true);
-  MpcProblemOptions o = Options();
-  o.expected_cost = true;
-  MpcProblem problem(*prop, *risk, o);
-  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+  LearnedProblem learned;
+  ASSERT_NO_FATAL_FAILURE(MakeLearnedProblem(GetParam(), &learned));
+  const MpcProblem& problem = *learned.problem;
   const int n = problem.NumVariables();
   Eigen::VectorXd z(n);
   for (int i = 0; i < n; ++i)
@@ -151,16 +168,9 @@ TEST_P(MpcProblemTest, EvaluatesWithoutAllocatingOnceSized) {
   if (!testing_support::AllocationCountingAvailable()) {
     GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
   }
-  std::string error;
-  auto prop = CreatePropagator(GetParam(), PropagatorOptions(), &error);
-  ASSERT_TRUE(prop) << error;
-  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
-  ASSERT_TRUE(risk) << error;
-  auto in = MakeInstance(true, true);
-  MpcProblemOptions o = Options();
-  o.expected_cost = true;
-  MpcProblem problem(*prop, *risk, o);
-  ASSERT_TRUE(problem.SetStage(in->stage, &error)) << error;
+  LearnedProblem learned;
+  ASSERT_NO_FATAL_FAILURE(MakeLearnedProblem(GetParam(), &learned));
+  const MpcProblem& problem = *learned.problem;
   const int n = problem.NumVariables(), nr = problem.NumResiduals(),
             nc = problem.NumConstraints();
   RowMatrix jr(nr, n), jc(nc, n);
