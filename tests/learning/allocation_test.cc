@@ -1,40 +1,14 @@
 // Predict must not allocate (it runs thousands of times per control step).
-// Heap use is counted through operator new (replaced below) and malloc
-// (wrapped at link time, see CMakeLists.txt), which Eigen uses directly.
+// Heap use is counted by tests/support/allocation_counter.h, which sees
+// malloc, the allocator of Eigen and of operator new.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "allocation_counter.h"
 #include "riskmpc/learning/gaussian_process.h"
 #include "riskmpc/learning/gp_residual_model.h"
 #include "riskmpc/learning/gp_transition_model.h"
 #include "riskmpc/learning/sparse_gp.h"
 #include "test_util.h"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" void* __real_malloc(size_t size);
-extern "C" void* __wrap_malloc(size_t size) {
-  if (g_counting) ++g_allocations;
-  return __real_malloc(size);
-}
-// The replacement pair is malloc/free by design.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(size_t size) {
-  if (g_counting) ++g_allocations;
-  void* p = std::malloc(size == 0 ? 1 : size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace riskmpc {
 namespace {
@@ -44,14 +18,15 @@ using testing::SmoothData;
 // Counts heap allocations made by f.
 template <typename F>
 long Allocations(F f) {
-  g_allocations = 0;
-  g_counting = true;
+  testing_support::AllocationCounter counter;
   f();
-  g_counting = false;
-  return g_allocations;
+  return counter.count();
 }
 
 TEST(GaussianProcess, PredictPredictBatchAndSlideDoNotAllocate) {
+  if (!testing_support::AllocationCountingAvailable()) {
+    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
+  }
   Matrix x, y;
   SmoothData(80, 6, 4, 51, &x, &y);
   GaussianProcess::Options options;
@@ -82,6 +57,9 @@ TEST(GaussianProcess, PredictPredictBatchAndSlideDoNotAllocate) {
 }
 
 TEST(GpResidualModel, PredictDoesNotAllocate) {
+  if (!testing_support::AllocationCountingAvailable()) {
+    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
+  }
   Matrix x, y;
   SmoothData(50, 6, 4, 52, &x, &y);
   GpResidualModel model;

@@ -2,32 +2,13 @@
 // a repeated call with unchanged sizes must not allocate.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 
+#include "allocation_counter.h"
 #include "riskmpc/core/kinematic_bicycle.h"
 #include "riskmpc/core/safety_loss.h"
 #include "riskmpc/propagation/propagator.h"
 #include "test_models.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// The replacements pair malloc with free; GCC cannot see that both sides are
-// replaced together and warns about a mismatch.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace riskmpc {
 namespace {
@@ -35,6 +16,9 @@ namespace {
 class PropagatorAllocation : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(PropagatorAllocation, RepeatedCallsDoNotAllocate) {
+  if (!testing_support::AllocationCountingAvailable()) {
+    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
+  }
   KinematicBicycleModel f;
   testing_models::RbfSumResidual g = testing_models::MakeBicycleResidual(20);
   testing_models::ConstantVelocityTransition transition;
@@ -56,16 +40,17 @@ TEST_P(PropagatorAllocation, RepeatedCallsDoNotAllocate) {
   problem.obstacles = {fc, fc};
   Eigen::MatrixX2d controls = Eigen::MatrixX2d::Constant(10, 2, 0.05);
   Propagation out;
-  // The counter sees the first call size the workspace.
-  const long start = g_allocations.load();
-  ASSERT_TRUE(prop->Propagate(problem, controls, true, &out, &error));
-  EXPECT_GT(g_allocations.load() - start, 0);
+  {
+    // The counter sees the first call size the workspace.
+    testing_support::AllocationCounter first;
+    ASSERT_TRUE(prop->Propagate(problem, controls, true, &out, &error));
+    EXPECT_GT(first.count(), 0);
+  }
   for (bool sens : {true, false, true}) {
     ASSERT_TRUE(prop->Propagate(problem, controls, sens, &out, &error));
-    const long before = g_allocations.load();
+    testing_support::AllocationCounter repeated;
     ASSERT_TRUE(prop->Propagate(problem, controls, sens, &out, &error));
-    EXPECT_EQ(g_allocations.load() - before, 0)
-        << "with_sensitivities = " << sens;
+    EXPECT_EQ(repeated.count(), 0) << "with_sensitivities = " << sens;
   }
 }
 
