@@ -269,17 +269,14 @@ def render(raw, args):
                   "| preset | mean step | learning | forecast | solver | rest |",
                   "|---|---|---|---|---|---|"]
         for m in phased:
+            # BM_ControlStep writes the phases with the mean step.
             v = step[m]
-            total = v.get("mean_ms")
-            parts = [v.get("learn_ms"), v.get("forecast_ms"), v.get("solver_ms")]
-            cells = []
-            for x in parts:
-                share = f" ({100 * x / total:.0f} %)" if total else ""
-                cells.append(f"{x:.2f} ms{share}")
-            rest = total - sum(parts) if total is not None else None
-            rest_cell = "-" if rest is None else f"{rest:.2f} ms"
+            total = v["mean_ms"]
+            parts = [v["learn_ms"], v["forecast_ms"], v["solver_ms"]]
+            cells = [f"{x:.2f} ms" + (f" ({100 * x / total:.0f} %)" if total else "")
+                     for x in parts]
             lines.append(f"| {m.replace('BM_ControlStep/', '')} | {total:.2f} ms | "
-                         f"{' | '.join(cells)} | {rest_cell} |")
+                         f"{' | '.join(cells)} | {total - sum(parts):.2f} ms |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
               "Each timed solve solves the next stage (the ego and the obstacle one control period on) from the",
               "shifted plan of a reference solve of the instance (budget 500 iterations), as the closed loop does;",

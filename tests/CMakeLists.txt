@@ -1,3 +1,4 @@
+add_subdirectory(support)
 foreach(module core learning propagation risk solvers bench reliability)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

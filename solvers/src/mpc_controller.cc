@@ -1,10 +1,10 @@
 #include "riskmpc/solvers/mpc_controller.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 
+#include "nlp_evaluator.h"
 #include "riskmpc/core/geometry.h"
 #include "riskmpc/learning/gp_dataset.h"
 
@@ -20,19 +20,14 @@ constexpr double kRestSpeed = 0.1;  // [m/s]
 // Writes the wall time of its scope to *seconds when the scope ends.
 class StageTimer {
  public:
-  explicit StageTimer(double* seconds)
-      : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
-  ~StageTimer() {
-    *seconds_ =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
-            .count();
-  }
+  explicit StageTimer(double* seconds) : seconds_(seconds) {}
+  ~StageTimer() { *seconds_ = timer_.Seconds(); }
   StageTimer(const StageTimer&) = delete;
   StageTimer& operator=(const StageTimer&) = delete;
 
  private:
   double* seconds_;
-  std::chrono::steady_clock::time_point start_;
+  internal::WallTimer timer_;
 };
 
 std::string Num(double v) {

@@ -4,6 +4,7 @@ benchmark JSON, whose verdicts and ratios are computed here by hand."""
 import json
 import os
 import subprocess
+import sys
 import tempfile
 import unittest
 
@@ -66,7 +67,7 @@ def render(raw):
         with open(path, "w") as f:
             json.dump(raw, f)
         out = os.path.join(d, "page.md")
-        subprocess.run(["/usr/bin/python3", SCRIPT, "--from_json", path, "--out", out,
+        subprocess.run([sys.executable, SCRIPT, "--from_json", path, "--out", out,
                         "--notes", os.path.join(d, "no_notes.md")],
                        check=True, capture_output=True, text=True)
         with open(out) as f:

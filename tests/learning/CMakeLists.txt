@@ -8,11 +8,7 @@ riskmpc_add_test(learning learning_test
     rbf_gradient_test.cc
     sparse_gp_test.cc
     triangular_solve_test.cc
-    ${PROJECT_SOURCE_DIR}/tests/support/allocation_counter.cc
-  DEPS riskmpc::learning nlohmann_json::nlohmann_json)
-# allocation_test.cc counts allocations (tests/support/).
-target_include_directories(learning_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/support)
+  DEPS riskmpc::learning nlohmann_json::nlohmann_json riskmpc_test_support)
 # kernel_exp_test.cc tests the kernel internal to the learning module.
 target_include_directories(learning_test PRIVATE
   ${PROJECT_SOURCE_DIR}/learning/src)

@@ -24,9 +24,7 @@ long Allocations(F f) {
 }
 
 TEST(GaussianProcess, PredictPredictBatchAndSlideDoNotAllocate) {
-  if (!testing_support::AllocationCountingAvailable()) {
-    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
-  }
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   Matrix x, y;
   SmoothData(80, 6, 4, 51, &x, &y);
   GaussianProcess::Options options;
@@ -57,9 +55,7 @@ TEST(GaussianProcess, PredictPredictBatchAndSlideDoNotAllocate) {
 }
 
 TEST(GpResidualModel, PredictDoesNotAllocate) {
-  if (!testing_support::AllocationCountingAvailable()) {
-    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
-  }
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   Matrix x, y;
   SmoothData(50, 6, 4, 52, &x, &y);
   GpResidualModel model;

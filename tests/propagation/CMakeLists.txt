@@ -3,8 +3,4 @@ riskmpc_add_test(propagation propagation_test
     unscented_transform_test.cc
     propagator_test.cc
     allocation_test.cc
-    ${PROJECT_SOURCE_DIR}/tests/support/allocation_counter.cc
-  DEPS riskmpc::propagation)
-# allocation_test.cc counts allocations (tests/support/).
-target_include_directories(propagation_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/support)
+  DEPS riskmpc::propagation riskmpc_test_support)

@@ -16,9 +16,7 @@ namespace {
 class PropagatorAllocation : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(PropagatorAllocation, RepeatedCallsDoNotAllocate) {
-  if (!testing_support::AllocationCountingAvailable()) {
-    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
-  }
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   KinematicBicycleModel f;
   testing_models::RbfSumResidual g = testing_models::MakeBicycleResidual(20);
   testing_models::ConstantVelocityTransition transition;

@@ -3,17 +3,10 @@ riskmpc_add_test(solvers solvers_nlp_test
   DEPS riskmpc::solvers)
 riskmpc_add_test(solvers solvers_mpc_test
   SOURCES mpc_problem_test.cc mpc_controller_test.cc
-          ${PROJECT_SOURCE_DIR}/tests/support/allocation_counter.cc
-  DEPS riskmpc::solvers)
+  DEPS riskmpc::solvers riskmpc_test_support)
 riskmpc_add_test(solvers solvers_dense_qp_test
   SOURCES dense_qp_test.cc
-          ${PROJECT_SOURCE_DIR}/tests/support/allocation_counter.cc
-  DEPS riskmpc::solvers)
+  DEPS riskmpc::solvers riskmpc_test_support)
 # The QP is internal to the solvers module.
 target_include_directories(solvers_dense_qp_test PRIVATE
   ${PROJECT_SOURCE_DIR}/solvers/src)
-# The allocation counter of the tests (tests/support/).
-target_include_directories(solvers_mpc_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/support)
-target_include_directories(solvers_dense_qp_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/tests/support)

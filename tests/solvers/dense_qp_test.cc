@@ -215,9 +215,7 @@ TEST(DenseQp, MinimisesTheL1ViolationOfInconsistentConstraints) {
 // iteration cap with its best iterate) allocates nothing. The first solve,
 // which sizes them, does.
 TEST(DenseQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
-  if (!testing_support::AllocationCountingAvailable()) {
-    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
-  }
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   const int n = 12, m = 20;
   std::srand(3);
   RowMajorMatrix A = Eigen::MatrixXd::Random(m, n);

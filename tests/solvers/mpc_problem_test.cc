@@ -165,9 +165,7 @@ TEST_P(MpcProblemTest, JacobiansMatchCentralDifferences) {
 // sizes it), for every propagator: solvers evaluate tens of times per
 // control step.
 TEST_P(MpcProblemTest, EvaluatesWithoutAllocatingOnceSized) {
-  if (!testing_support::AllocationCountingAvailable()) {
-    GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer";
-  }
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   LearnedProblem learned;
   ASSERT_NO_FATAL_FAILURE(MakeLearnedProblem(GetParam(), &learned));
   const MpcProblem& problem = *learned.problem;

@@ -4,7 +4,7 @@
 // with them operator new and Eigen's allocations, which call malloc); under
 // AddressSanitizer, which interposes them itself, counting is unavailable.
 //
-//   if (!testing_support::AllocationCountingAvailable()) GTEST_SKIP();
+//   RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
 //   testing_support::AllocationCounter counter;
 //   problem.Evaluate(...);
 //   EXPECT_EQ(counter.count(), 0);
@@ -32,5 +32,10 @@ class AllocationCounter {
 
 }  // namespace testing_support
 }  // namespace riskmpc
+
+// Skips the calling GoogleTest test where allocations cannot be counted.
+#define RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED()                 \
+  if (!::riskmpc::testing_support::AllocationCountingAvailable()) \
+  GTEST_SKIP() << "allocations cannot be counted under AddressSanitizer"
 
 #endif  // RISKMPC_TESTS_SUPPORT_ALLOCATION_COUNTER_H_
