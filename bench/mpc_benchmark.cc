@@ -39,16 +39,25 @@ namespace {
   std::abort();
 }
 
-// A fixed MPC instance: the ego at 5 m/s on a straight lane, a slower car
-// 12 m ahead and 1.5 m to the left; both GPs trained on M transitions.
+// Where the instance's car drives: at 3.3 m/s, slower than the ego, which
+// then closes in on it within a K = 60 horizon (6 s) but not within K = 30;
+// or at 6.5 m/s, pulling away, so that no horizon comes near it.
+constexpr double kSlowCar = 3.3;
+constexpr double kPullingAwayCar = 6.5;
+
+// A fixed MPC instance: the ego at 5 m/s on a straight lane, a car 12 m
+// ahead and 1.5 m to the left at car_speed; both GPs trained on M
+// transitions.
 struct Instance {
   KinematicBicycleModel nominal;
   std::unique_ptr<GpResidualModel> residual;
   std::unique_ptr<GpTransitionModel> transition;
   SafetyLoss loss{5.04};
   MpcStage stage;
+  double car_speed;
 
-  Instance(int horizon, int window) {
+  Instance(int horizon, int window, double speed = kSlowCar)
+      : car_speed(speed) {
     // Ego data: the true plant driven by a gentle weave.
     VehiclePlant plant;
     plant.Reset(EgoState(0, 0, 0, 5.0));
@@ -69,11 +78,11 @@ struct Instance {
     residual = std::make_unique<GpResidualModel>(ro);
     GpFitReport report;
     if (!residual->Fit(ego, true, &report)) Die(report.message);
-    // Obstacle data: a car at 3.3 m/s with a little speed wobble.
+    // Obstacle data: the car at car_speed with a little speed wobble.
     std::vector<ObstacleState> obs;
     double y = 0.0;
     for (int t = 0; t <= window; ++t) {
-      const double v = 3.3 + 0.2 * std::sin(0.2 * t);
+      const double v = car_speed + 0.2 * std::sin(0.2 * t);
       obs.push_back(ObstacleState(12.0 + y, 1.5, 0.0, v));
       y += 0.1 * v;
     }
@@ -88,7 +97,7 @@ struct Instance {
     if (!transition->Fit(env, true, &report)) Die(report.message);
 
     stage = Build(horizon, EgoState(0, 0, 0, 5.0),
-                  ObstacleState(12.0, 1.5, 0.0, 3.3), 0, Input::Zero());
+                  ObstacleState(12.0, 1.5, 0.0, car_speed), 0, Input::Zero());
   }
 
   // The stage one control period later, as the closed loop would pose it:
@@ -99,8 +108,9 @@ struct Instance {
     plant.Reset(stage.propagation.x0);
     plant.Step(u, 0.1);
     return Build(stage.propagation.horizon, plant.Observe(),
-                 ObstacleState(12.33, 1.5, 0.0, 3.3 + 0.2 * std::sin(0.2)), 1,
-                 u);
+                 ObstacleState(12.0 + 0.1 * car_speed, 1.5, 0.0,
+                               car_speed + 0.2 * std::sin(0.2)),
+                 1, u);
   }
 
  private:
@@ -141,10 +151,11 @@ struct Instance {
 // before, starts from a perturbed optimum of an unchanged problem, and at
 // K = 60 and M = 100, 200 used the whole budget.)
 void BM_Solve(benchmark::State& state, std::string propagation,
-              std::string risk, std::string solver_name, CeresSettings ceres) {
+              std::string risk, std::string solver_name, CeresSettings ceres,
+              double car_speed) {
   const int horizon = static_cast<int>(state.range(0));
   const int window = static_cast<int>(state.range(1));
-  Instance instance(horizon, window);
+  Instance instance(horizon, window, car_speed);
   std::string error;
   auto propagator = CreatePropagator(propagation, PropagatorOptions(), &error);
   auto measure = CreateRiskMeasure(risk, RiskOptions(), &error);
@@ -188,6 +199,9 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   state.counters["reference_iterations"] = first.iterations;
   state.counters["reference_converged"] =
       first.termination == SolverTermination::kConverged ? 1.0 : 0.0;
+  // How far from feasible it ended (0: feasible), and why it stopped.
+  state.counters["reference_violation"] = first.max_violation;
+  state.SetLabel("reference: " + first.message);
 }
 
 // One propagation of the horizon with sensitivities on the same instance.
@@ -331,7 +345,7 @@ void RegisterAll() {
       for (const std::string& s : NlpSolverNames()) {
         auto* b = benchmark::RegisterBenchmark(
             ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s,
-            CeresSettings());
+            CeresSettings(), kSlowCar);
         b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
         // The full size grid for the paper's propagator, K = 30, M = 50 for
         // the other combinations.
@@ -349,10 +363,23 @@ void RegisterAll() {
       WithCeres(&CeresSettings::linear_solver, "dense_normal_cholesky");
   auto* cholesky = benchmark::RegisterBenchmark(
       "BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky", BM_Solve,
-      "ut", "dr_cvar_bound", "ceres_al", normal_equations);
+      "ut", "dr_cvar_bound", "ceres_al", normal_equations, kSlowCar);
   cholesky->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
   for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}, {30, 200}}) {
     cholesky->Args(sz);
+  }
+  // A study: the growth with K on an instance whose car pulls away, so
+  // that the risk constraints stay inactive at K = 60 as at K = 30 (on the
+  // instance above, the K = 60 horizon closes in on the car).
+  for (const char* s : {"ceres_al", "sqp"}) {
+    auto* away = benchmark::RegisterBenchmark(
+        ("BM_Solve/ut/dr_cvar_bound/" + std::string(s) + "/pulling_away_car")
+            .c_str(),
+        BM_Solve, "ut", "dr_cvar_bound", s, CeresSettings(), kPullingAwayCar);
+    away->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+    for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
+      away->Args(sz);
+    }
   }
   std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
                                     "dr-ut-mpc"};

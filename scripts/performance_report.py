@@ -201,6 +201,13 @@ def render(raw, args):
     # The same solves with the trust-region step from the normal equations.
     c30, c60, c200 = (g(f"BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky/K:{k}/M:{m}")
                       for k, m in ((30, 50), (60, 50), (30, 200)))
+    # The growth on the instance whose car pulls away (risk constraints
+    # inactive at both horizons), with the evaluations each solve made.
+    away = {(sv, k): g(f"BM_Solve/ut/dr_cvar_bound/{sv}/pulling_away_car/K:{k}/M:50")
+            for sv in ("ceres_al", "sqp") for k in (30, 60)}
+    away_evals = {(sv, k): counters(raw["mpc_solve"], f"BM_Solve/ut/dr_cvar_bound/{sv}/pulling_away_car/K:{k}/M:50",
+                                    "evaluations")
+                  for sv in ("ceres_al", "sqp") for k in (30, 60)}
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -240,7 +247,12 @@ def render(raw, args):
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
     ] + ([
         f"| (not a target; a study, other iterates) the same solves with Ceres' trust-region step from the normal equations (dense_normal_cholesky) | K = 60 / K = 30: {ms(c60)} / {ms(c30)} = {ratio(c60, c30)}x; M = 200 / M = 50: {ms(c200)} / {ms(c30)} = {ratio(c200, c30)}x; K = 30, M = 50: {ratio(c30, s30)}x the presets' solve | - |"
-    ] if c30 is not None else []) + [
+    ] if c30 is not None else []) + ([
+        "| (not a target; a study, another instance) K = 60 / K = 30 where the car pulls away, so that no horizon comes near it |"
+        + " " + "; ".join(f"{sv}: {ms(away[sv, 60])} / {ms(away[sv, 30])} = {ratio(away[sv, 60], away[sv, 30])}x"
+                    f" ({away_evals[sv, 60]:.0f} / {away_evals[sv, 30]:.0f} evaluations)"
+                    for sv in ("ceres_al", "sqp")) + " | - |"
+    ] if None not in away.values() and None not in away_evals.values() else []) + [
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
@@ -280,7 +292,10 @@ def render(raw, args):
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
               "Each timed solve solves the next stage (the ego and the obstacle one control period on) from the",
               "shifted plan of a reference solve of the instance (budget 500 iterations), as the closed loop does;",
-              "\"reference\" gives that solve's iterations and whether it converged (c) or not (n).", "",
+              "\"reference\" gives that solve's iterations, whether it converged (c) or not (n), and its",
+              "constraint violation where it ended infeasible. The K = 60 horizon closes in on the instance's car",
+              "(the risk constraints are active there, and inactive at K = 30); the study in the targets' table",
+              "measures the growth where they are inactive at both.", "",
               "| K | M | ceres_al solve | iterations | reference | sqp solve | iterations | reference | propagation |",
               "|---|---|---|---|---|---|---|---|---|"]
 
@@ -289,7 +304,10 @@ def render(raw, args):
         conv = counters(raw["mpc_solve"], sname, "reference_converged")
         if it is None:
             return "-"
-        return f"{it:.0f} ({'c' if conv else 'n'})"
+        # Where it ended infeasible, by how much (absent from older JSON).
+        viol = counters(raw["mpc_solve"], sname, "reference_violation")
+        infeasible = f", violation {viol:.3g}" if viol else ""
+        return f"{it:.0f} ({'c' if conv else 'n'}{infeasible})"
 
     for k, m in [(10, 50), (30, 25), (30, 50), (30, 100), (30, 200), (60, 50)]:
         row = f"| {k} | {m} |"

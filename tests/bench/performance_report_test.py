@@ -50,6 +50,10 @@ def raw_run(dr_ms=4.0, vanilla_ms=1.0, ipopt_ms=50.0, phases=True, k60_ms=8.0,
             bench(f"{solve}/K:60/M:50", k60_ms, "ms", iterations=20.0,
                   reference_iterations=500.0, reference_converged=0.0),
             bench(f"{solve}/K:30/M:200", 24.0, "ms"),
+            bench(f"{solve}/K:30/M:100", 9.0, "ms", iterations=16.0, reference_iterations=25.0,
+                  reference_converged=0.0, reference_violation=0.0),
+            bench(f"{solve}/K:10/M:50", 1.0, "ms", iterations=13.0, reference_iterations=500.0,
+                  reference_converged=0.0, reference_violation=0.0483),
             bench("BM_Propagate/ut/K:30/M:50", 300.0),
         ]},
         "gp": {"benchmarks": [
@@ -109,6 +113,36 @@ class Verdicts(unittest.TestCase):
         self.assertIn("| dr-ut-mpc | 4.00 ms | 8.00 ms | 4.00 ms | 3 | 10.0 (9.0) |", page)
         self.assertIn("| 30 | 50 | 4.00 ms | 20.0 | 17 (c) |", page)
         self.assertIn("| 60 | 50 | 8.00 ms | 20.0 | 500 (n) |", page)
+
+
+class ReferenceSolves(unittest.TestCase):
+    def test_names_the_violation_of_an_infeasible_reference_only(self):
+        page = render(raw_run())
+        self.assertIn("| 10 | 50 | 1.00 ms | 13.0 | 500 (n, violation 0.0483) |", page)
+        # Stopped short of convergence, but feasible: no violation named.
+        self.assertIn("| 30 | 100 | 9.00 ms | 16.0 | 25 (n) |", page)
+
+
+class PullingAwayCar(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, another instance) K = 60 / K = 30")
+
+    def test_gives_each_solvers_growth_and_evaluations(self):
+        raw = raw_run()
+        away = "BM_Solve/ut/dr_cvar_bound/{}/pulling_away_car/K:{}/M:50"
+        raw["mpc_solve"]["benchmarks"] += [
+            bench(away.format("ceres_al", 30), 14.0, "ms", evaluations=21.0),
+            bench(away.format("ceres_al", 60), 63.0, "ms", evaluations=25.0),
+            bench(away.format("sqp", 30), 2000.0, evaluations=3.0),
+            bench(away.format("sqp", 60), 9.0, "ms", evaluations=4.0),
+        ]
+        self.assertIn("ceres_al: 63.00 ms / 14.00 ms = 4.50x (25 / 21 evaluations); "
+                      "sqp: 9.00 ms / 2.00 ms = 4.50x (4 / 3 evaluations) | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
 
 
 class Header(unittest.TestCase):
