@@ -180,6 +180,9 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   start.head(start.size() - 2) = solved.tail(solved.size() - 2);
   int iterations = 0, evaluations = 0;
   double violation = 0.0;
+  // Where the solves' time went (SolverSummary's split), in milliseconds.
+  double evaluation_ms = 0.0, linear_solver_ms = 0.0;
+  bool linear_solver_reported = true;
   for (auto _ : state) {
     Eigen::VectorXd z = start;
     SolverWarmStart w = warm;
@@ -188,6 +191,10 @@ void BM_Solve(benchmark::State& state, std::string propagation,
     evaluations += problem.num_propagations() - before;
     iterations += s.iterations;
     violation = std::max(violation, s.max_violation);
+    evaluation_ms += 1e3 * s.evaluation_time_seconds;
+    linear_solver_ms += 1e3 * s.linear_solver_time_seconds;
+    linear_solver_reported =
+        linear_solver_reported && s.linear_solver_time_seconds >= 0.0;
     benchmark::DoNotOptimize(z.data());
   }
   state.counters["iterations"] =
@@ -195,6 +202,13 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   state.counters["evaluations"] =
       benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
   state.counters["max_violation"] = violation;
+  state.counters["evaluation_ms"] =
+      benchmark::Counter(evaluation_ms, benchmark::Counter::kAvgIterations);
+  state.counters["linear_solver_ms"] =
+      linear_solver_reported
+          ? benchmark::Counter(linear_solver_ms,
+                               benchmark::Counter::kAvgIterations)
+          : benchmark::Counter(-1.0);
   // The reference solve: its iterations and whether it converged.
   state.counters["reference_iterations"] = first.iterations;
   state.counters["reference_converged"] =
@@ -247,6 +261,9 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   long evaluations = 0, jacobian_evaluations = 0;
   // The controller's own phases, summed over the timed steps.
   double learn_ms = 0.0, forecast_ms = 0.0, solver_ms = 0.0;
+  // Within the solver: the evaluations and its linear algebra (negative
+  // once the solver does not report it).
+  double evaluation_ms = 0.0, linear_solver_ms = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     std::unique_ptr<Controller> controller = CreateController(spec, &error);
@@ -274,6 +291,12 @@ void BM_ControlStep(benchmark::State& state, std::string method,
       learn_ms += 1e3 * report.learn_time_s;
       forecast_ms += 1e3 * report.forecast_time_s;
       solver_ms += 1e3 * report.solver_time_s;
+      evaluation_ms += 1e3 * report.evaluation_time_s;
+      if (report.linear_solver_time_s < 0.0 || linear_solver_ms < 0.0) {
+        linear_solver_ms = -1.0;
+      } else {
+        linear_solver_ms += 1e3 * report.linear_solver_time_s;
+      }
       sim.Step(u);
       state.ResumeTiming();
     }
@@ -299,6 +322,9 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   state.counters["learn_ms"] = n > 0 ? learn_ms / n : 0.0;
   state.counters["forecast_ms"] = n > 0 ? forecast_ms / n : 0.0;
   state.counters["solver_ms"] = n > 0 ? solver_ms / n : 0.0;
+  state.counters["evaluation_ms"] = n > 0 ? evaluation_ms / n : 0.0;
+  state.counters["linear_solver_ms"] =
+      n > 0 && linear_solver_ms >= 0.0 ? linear_solver_ms / n : -1.0;
 }
 
 // The reference path's projection as a control step asks for it: the

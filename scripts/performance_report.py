@@ -158,7 +158,8 @@ def render(raw, args):
         name = bm.get("run_name", bm["name"]).replace("/iterations:1", "")
         step[name] = {k: bm.get(k) for k in ("median_ms", "p95_ms", "mean_ms", "fallback_stages",
                                              "evaluations", "jacobian_evaluations",
-                                             "learn_ms", "forecast_ms", "solver_ms")}
+                                             "learn_ms", "forecast_ms", "solver_ms",
+                                             "evaluation_ms", "linear_solver_ms")}
 
     def g(name):
         return med.get(name)
@@ -277,9 +278,17 @@ def render(raw, args):
                   "hyperparameter refits, the obstacle forecast, and the solver's `Solve`; \"rest\" is the stage's",
                   "set-up (reference, lane corridor) and the checks of the returned plan. Means over the 150",
                   "timed steps, median over the repetitions; each column's median is taken on its own, so a",
-                  "row need not add up exactly.", "",
-                  "| preset | mean step | learning | forecast | solver | rest |",
-                  "|---|---|---|---|---|---|"]
+                  "row need not add up exactly."]
+        # Within the solver (SolverSummary): the model evaluations and the
+        # solver's linear algebra; absent from JSON written before them.
+        split = all(step[m].get("evaluation_ms") is not None for m in phased)
+        if split:
+            lines += ["Within the solver: its model evaluations, and its own linear algebra (the linear solver of",
+                      "Ceres' trust-region steps, the QPs of `sqp`; IPOPT does not report it), with their",
+                      "shares of the solver's time."]
+        lines += ["", "| preset | mean step | learning | forecast | solver |"
+                  + (" evaluations | linear algebra |" if split else "") + " rest |",
+                  "|---|---|---|---|---|" + ("---|---|" if split else "") + "---|"]
         for m in phased:
             # BM_ControlStep writes the phases with the mean step.
             v = step[m]
@@ -287,6 +296,10 @@ def render(raw, args):
             parts = [v["learn_ms"], v["forecast_ms"], v["solver_ms"]]
             cells = [f"{x:.2f} ms" + (f" ({100 * x / total:.0f} %)" if total else "")
                      for x in parts]
+            if split:
+                solver = v["solver_ms"]
+                for x in (v["evaluation_ms"], v.get("linear_solver_ms", -1.0)):
+                    cells.append("-" if x < 0 else f"{x:.2f} ms" + (f" ({100 * x / solver:.0f} %)" if solver else ""))
             lines.append(f"| {m.replace('BM_ControlStep/', '')} | {total:.2f} ms | "
                          f"{' | '.join(cells)} | {total - sum(parts):.2f} ms |")
     lines += ["", "## Scaling of the DR-UT-MPC solve and of one UT propagation with sensitivities", "",
@@ -316,6 +329,30 @@ def render(raw, args):
             it = counters(raw["mpc_solve"], sname, "iterations")
             row += f" {ms(g(sname))} | {'-' if it is None else f'{it:.1f}'} | {reference(sname)} |"
         lines.append(row + f" {us(g(f'BM_Propagate/ut/K:{k}/M:{m}'))} |")
+    # Where a solve's time goes at K = 30 and K = 60 (SolverSummary's split),
+    # on the fixed instance and on the one whose car pulls away.
+    split_rows = []
+    for label, infix in (("fixed", ""), ("car pulling away", "pulling_away_car/")):
+        for sv in ("ceres_al", "sqp"):
+            for k in (30, 60):
+                sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/{infix}K:{k}/M:50"
+                t, ev = g(sname), counters(raw["mpc_solve"], sname, "evaluation_ms")
+                la = counters(raw["mpc_solve"], sname, "linear_solver_ms")
+                n_ev = counters(raw["mpc_solve"], sname, "evaluations")
+                if t is None or ev is None or la is None:
+                    continue
+                total = t / 1e3  # ms
+                split_rows.append(f"| {label} | {sv} | {k} | {total:.2f} ms | {n_ev:.0f} | {ev:.2f} ms ({100 * ev / total:.0f} %) | "
+                                  f"{la:.2f} ms ({100 * la / total:.0f} %) | {total - ev - la:.2f} ms |")
+    if split_rows:
+        lines += ["", "## Where a solve goes at K = 30 and K = 60 (M = 50)", "",
+                  "The solves of the scaling table and of the study instance whose car pulls away (the risk",
+                  "constraints inactive at both horizons), split as `SolverSummary` reports them: the model",
+                  "evaluations, the solver's linear algebra (Ceres' linear solver; the QPs of `sqp`), and the rest.",
+                  "The split is the mean over a benchmark run's solves, the solve time the median over the",
+                  "repetitions, so the rest is approximate.", "",
+                  "| instance | solver | K | solve | evaluations | in evaluations | in linear algebra | rest |",
+                  "|---|---|---|---|---|---|---|---|"] + split_rows
     lines += ["", "## One warm-started solve of the fixed DR-UT-MPC instance per solver (K = 30, M = 50)", "",
               "| solver | solve | iterations | evaluations | reference |", "|---|---|---|---|---|"]
     for sv in ["sqp", "ceres_al", "ceres_penalty", "ipopt"]:

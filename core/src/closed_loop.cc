@@ -206,6 +206,11 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       j["learn_ms"] = 1e3 * report.learn_time_s;
       j["forecast_ms"] = 1e3 * report.forecast_time_s;
       j["solver_ms"] = 1e3 * report.solver_time_s;
+      j["evaluation_ms"] = 1e3 * report.evaluation_time_s;
+      // -1: the solver does not report its linear algebra's time.
+      j["linear_solver_ms"] = report.linear_solver_time_s < 0.0
+                                  ? -1.0
+                                  : 1e3 * report.linear_solver_time_s;
       j["fallback"] = report.fallback;
       j["termination"] = report.termination;
       j["iterations"] = report.iterations;

@@ -63,6 +63,7 @@ class CeresAlSolver final : public NlpSolver {
     const double tol = options_.constraint_tolerance;
     double previous_violation = std::numeric_limits<double>::infinity();
     int stalled = 0;
+    summary->linear_solver_time_seconds = 0.0;
     for (int outer = 0; outer < options_.al_max_outer_iterations; ++outer) {
       const int iterations_left = options_.max_iterations - summary->iterations;
       const double time_left = options_.max_time_seconds - timer.Seconds();
@@ -87,6 +88,7 @@ class CeresAlSolver final : public NlpSolver {
       const PenalizedSolveResult inner = SolvePenalized(
           evaluator, *rho, shift, options_, inner_cap, time_left, z);
       summary->iterations += inner.iterations;
+      summary->linear_solver_time_seconds += inner.linear_solver_seconds;
       summary->outer_iterations = outer + 1;
       evaluator->Project(z);
       const NlpEvaluator::Point* p =

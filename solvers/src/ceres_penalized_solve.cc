@@ -322,6 +322,7 @@ PenalizedSolveResult SolvePenalized(NlpEvaluator* evaluator, double rho,
     // Ceres lists iteration 0 (the starting point) too.
     result.iterations +=
         summary.iterations.empty() ? 0 : summary.iterations.back().iteration;
+    result.linear_solver_seconds += summary.linear_solver_time_in_seconds;
     result.message = summary.message;
     stopped_by_callback = callback.stopped();
     last_pass_converged = false;

@@ -26,6 +26,7 @@ struct PenalizedSolveResult {
   enum class Outcome { kConverged, kMaxIterations, kMaxTime, kFailed };
   Outcome outcome = Outcome::kFailed;
   int iterations = 0;  // successful + unsuccessful trust-region steps
+  double linear_solver_seconds = 0.0;  // Ceres' linear solver, all passes
   std::string message;
 };
 

@@ -38,6 +38,7 @@ class CeresPenaltySolver final : public NlpSolver {
         SolvePenalized(evaluator, options_.penalty_weight, shift, options_,
                        options_.max_iterations, options_.max_time_seconds, z);
     summary->iterations = inner.iterations;
+    summary->linear_solver_time_seconds = inner.linear_solver_seconds;
     evaluator->Project(z);
     if (inner.outcome == PenalizedSolveResult::Outcome::kFailed ||
         !FillSummaryAt(evaluator, z, summary)) {

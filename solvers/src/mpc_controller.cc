@@ -400,6 +400,8 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   report->jacobian_evaluations =
       problem.num_propagations_with_sensitivities() - sensitivities_before;
   report->iterations = summary.iterations;
+  report->evaluation_time_s = summary.evaluation_time_seconds;
+  report->linear_solver_time_s = summary.linear_solver_time_seconds;
   report->termination = ToString(summary.termination);
 
   // Re-evaluate at the returned plan for its violation, risk and means.

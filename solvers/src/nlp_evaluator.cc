@@ -82,9 +82,11 @@ const NlpEvaluator::Point* NlpEvaluator::Evaluate(const double* z,
     p.constraint_jacobian.resize(num_constraints_, n_);
   }
   ++num_evaluations_;
+  const WallTimer timer;
   const bool ok = problem_.Evaluate(
       z, p.residuals.data(), jacobians ? p.residual_jacobian.data() : nullptr,
       p.constraints.data(), jacobians ? p.constraint_jacobian.data() : nullptr);
+  evaluation_seconds_ += timer.Seconds();
   if (!ok || !p.residuals.allFinite() || !p.constraints.allFinite() ||
       (jacobians && (!p.residual_jacobian.allFinite() ||
                      !p.constraint_jacobian.allFinite()))) {
@@ -204,6 +206,7 @@ SolverSummary SolveInFrame(const NlpProblem& problem,
   }
   summary.message +=
       " (" + std::to_string(evaluator.num_evaluations()) + " evaluations)";
+  summary.evaluation_time_seconds = evaluator.evaluation_seconds();
   summary.time_seconds = timer.Seconds();
   return summary;
 }

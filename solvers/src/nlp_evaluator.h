@@ -24,6 +24,20 @@ namespace internal {
 using RowMajorMatrix =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// Wall clock for the time caps and the summaries' time splits.
+class WallTimer {
+ public:
+  WallTimer() : start_(std::chrono::steady_clock::now()) {}
+  double Seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                         start_)
+        .count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
 class NlpEvaluator {
  public:
   struct Point {
@@ -64,6 +78,8 @@ class NlpEvaluator {
 
   int num_evaluations() const { return num_evaluations_; }
   int num_failed_evaluations() const { return num_failed_evaluations_; }
+  // Wall time spent in the problem's Evaluate.
+  double evaluation_seconds() const { return evaluation_seconds_; }
 
  private:
   bool Better(double cost, double violation) const;
@@ -83,20 +99,7 @@ class NlpEvaluator {
   double best_violation_ = 0.0;
   int num_evaluations_ = 0;
   int num_failed_evaluations_ = 0;
-};
-
-// Wall clock for the time caps.
-class WallTimer {
- public:
-  WallTimer() : start_(std::chrono::steady_clock::now()) {}
-  double Seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                         start_)
-        .count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
+  double evaluation_seconds_ = 0.0;
 };
 
 // Fills the cost and violation of the summary from the point z (already in

@@ -77,6 +77,16 @@ class SqpSolver final : public NlpSolver {
     Eigen::VectorXd gradient, trial(n);
     RowMajorMatrix C;
     Eigen::VectorXd c;
+    // The QPs are the solver's linear algebra (its time split).
+    summary->linear_solver_time_seconds = 0.0;
+    auto solve_qp = [&](const Eigen::VectorXd& b, double elastic) {
+      const WallTimer qp_timer;
+      const DenseQp::Result r =
+          qp.Solve(H, gradient, C, b, evaluator->lower() - z,
+                   evaluator->upper() - z, elastic);
+      summary->linear_solver_time_seconds += qp_timer.Seconds();
+      return r;
+    };
 
     const NlpEvaluator::Point* p = evaluator->Evaluate(z_ptr, true);
     if (p == nullptr) {
@@ -118,9 +128,7 @@ class SqpSolver final : public NlpSolver {
       const double elastic =
           std::max(options_.sqp_elastic_weight,
                    10.0 * (lambda->size() > 0 ? lambda->maxCoeff() : 0.0));
-      const DenseQp::Result qp_result =
-          qp.Solve(H, gradient, C, -c, evaluator->lower() - z,
-                   evaluator->upper() - z, elastic);
+      const DenseQp::Result qp_result = solve_qp(-c, elastic);
       if (!qp_result.ok) {
         summary->termination = violation > tol
                                    ? SolverTermination::kInfeasible
@@ -201,9 +209,7 @@ class SqpSolver final : public NlpSolver {
               evaluator->Evaluate(trial.data(), false);
           if (q != nullptr) {
             const Eigen::VectorXd corrected_b = C * d - q->constraints;
-            if (qp.Solve(H, gradient, C, corrected_b, evaluator->lower() - z,
-                         evaluator->upper() - z, elastic)
-                    .ok) {
+            if (solve_qp(corrected_b, elastic).ok) {
               Eigen::VectorXd soc = z + qp.x();
               evaluator->Project(soc.data());
               if (try_point(soc, 1.0)) {

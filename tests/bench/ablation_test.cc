@@ -620,6 +620,12 @@ TEST(AblationMain, WritesOneTrajectoryLogPerRun) {
     const std::string log =
         ReadFile(dir + "/" + TrajectoryFileName("path-follower", seed));
     EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 30) << seed;
+    // The path follower solves nothing: no evaluation time, and no linear
+    // algebra reported (-1).
+    const nlohmann::json first =
+        nlohmann::json::parse(log.substr(0, log.find('\n')));
+    EXPECT_EQ(first.at("evaluation_ms").get<double>(), 0.0) << seed;
+    EXPECT_EQ(first.at("linear_solver_ms").get<double>(), -1.0) << seed;
   }
   EXPECT_EQ(TrajectoryFileName("ut/cvar_moment/ipopt", 7),
             "ut+cvar_moment+ipopt_seed7.jsonl");

@@ -19,7 +19,7 @@ def bench(name, time, unit="us", aggregate="median", **counters):
     return row
 
 
-def step(preset, median_ms, mean_ms=None, phases=True, **counters):
+def step(preset, median_ms, mean_ms=None, phases=True, split=True, **counters):
     """A BM_ControlStep median row, and a mean row that must be ignored."""
     name = f"BM_ControlStep/{preset}/iterations:1"
     mean_ms = median_ms if mean_ms is None else mean_ms
@@ -27,25 +27,31 @@ def step(preset, median_ms, mean_ms=None, phases=True, **counters):
          "fallback_stages": 3.0, "evaluations": 10.0, "jacobian_evaluations": 9.0}
     if phases:
         c.update(learn_ms=0.1 * mean_ms, forecast_ms=0.05 * mean_ms, solver_ms=0.8 * mean_ms)
+    if phases and split:
+        # Half the solver's time in evaluations, a quarter in its linear
+        # algebra (IPOPT does not report it: -1).
+        c.update(evaluation_ms=0.4 * mean_ms,
+                 linear_solver_ms=-1.0 if preset.endswith("ipopt") else 0.2 * mean_ms)
     c.update(counters)
     wrong = dict(c, median_ms=1e6, mean_ms=1e6)
     return [bench(name, 1.0, "ms", **c), bench(name, 1.0, "ms", "mean", **wrong)]
 
 
 def raw_run(dr_ms=4.0, vanilla_ms=1.0, ipopt_ms=50.0, phases=True, k60_ms=8.0,
-            exact_us=1.0, sparse_us=2.0):
+            exact_us=1.0, sparse_us=2.0, split=True):
     steps = []
     for preset, t in (("dr-ut-mpc", dr_ms), ("vanilla-mpc", vanilla_ms),
                       ("dr-ut-mpc@ipopt", ipopt_ms), ("dr-ut-mpc@ceres_penalty", 6.0),
                       ("dr-ut-mpc@sqp", 5.0), ("dr-ut-mpc@sqp:2", 2.0)):
-        steps += step(preset, t, phases=phases)
+        steps += step(preset, t, phases=phases, split=split)
     solve = "BM_Solve/ut/dr_cvar_bound/ceres_al"
     return {
         "mpc_steps": {"benchmarks": steps},
         # K = 30 in microseconds, K = 60 in milliseconds: the units convert.
         "mpc_solve": {"benchmarks": [
             bench(f"{solve}/K:30/M:50", 4000.0, iterations=20.0, reference_iterations=17.0,
-                  reference_converged=1.0),
+                  reference_converged=1.0, evaluations=21.0, evaluation_ms=2.0,
+                  linear_solver_ms=1.0),
             bench(f"{solve}/K:30/M:50", 1.0, aggregate="mean"),
             bench(f"{solve}/K:60/M:50", k60_ms, "ms", iterations=20.0,
                   reference_iterations=500.0, reference_converged=0.0),
@@ -158,11 +164,28 @@ class Header(unittest.TestCase):
 
 class Phases(unittest.TestCase):
     def test_tabulates_each_phase_and_the_rest_of_the_mean_step(self):
-        page = render(raw_run(dr_ms=4.0))
+        # JSON from before the solver's split: the phases alone.
+        page = render(raw_run(dr_ms=4.0, split=False))
         self.assertIn("## Where the control step goes (means per step)", page)
         # 10 %, 5 % and 80 % of the 4 ms mean step; the rest is 0.2 ms.
         self.assertIn("| dr-ut-mpc | 4.00 ms | 0.40 ms (10 %) | 0.20 ms (5 %) | "
                       "3.20 ms (80 %) | 0.20 ms |", page)
+
+    def test_splits_the_solver_into_evaluations_and_linear_algebra(self):
+        page = render(raw_run(dr_ms=4.0, ipopt_ms=50.0))
+        # 1.6 ms and 0.8 ms of the 3.2 ms solver: 50 % and 25 %.
+        self.assertIn("| dr-ut-mpc | 4.00 ms | 0.40 ms (10 %) | 0.20 ms (5 %) | "
+                      "3.20 ms (80 %) | 1.60 ms (50 %) | 0.80 ms (25 %) | 0.20 ms |", page)
+        self.assertIn("| dr-ut-mpc@ipopt | 50.00 ms | 5.00 ms (10 %) | 2.50 ms (5 %) | "
+                      "40.00 ms (80 %) | 20.00 ms (50 %) | - | 2.50 ms |", page)
+
+    def test_splits_the_solves_of_the_scaling_study(self):
+        page = render(raw_run())
+        # 4 ms: 2 ms evaluating, 1 ms in Ceres' linear solver, 1 ms the rest;
+        # the K = 60 row has no split counters and is left out.
+        self.assertIn("| fixed | ceres_al | 30 | 4.00 ms | 21 | 2.00 ms (50 %) | 1.00 ms (25 %) | 1.00 ms |",
+                      page)
+        self.assertNotIn("| fixed | ceres_al | 60 |", page)
 
     def test_leaves_the_table_out_for_runs_without_the_counters(self):
         page = render(raw_run(phases=False))

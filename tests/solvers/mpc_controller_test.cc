@@ -180,6 +180,7 @@ TEST(MpcController, ReportsWhereTheStageTimeWent) {
     Simulator sim(s, 0);
     std::vector<Observation> history;
     double fit_stage_learn = 0.0, other_learn_max = 0.0;
+    int iterating_stages = 0;  // stages whose solve took a step
     for (int step = 0; step < 8; ++step) {
       history.push_back(sim.Observe());
       StageReport r;
@@ -197,6 +198,19 @@ TEST(MpcController, ReportsWhereTheStageTimeWent) {
       EXPECT_LE(r.learn_time_s + r.forecast_time_s + r.solver_time_s,
                 r.solve_time_s)
           << step;
+      // Within the solve (ceres_al): the evaluations and Ceres' linear
+      // solver, disjoint; a solve that stops at its start (iteration 0)
+      // solves no linear system.
+      EXPECT_GT(r.evaluation_time_s, 0.0) << step;
+      if (r.iterations > 0) {
+        ++iterating_stages;
+        EXPECT_GT(r.linear_solver_time_s, 0.0) << step;
+      } else {
+        EXPECT_EQ(r.linear_solver_time_s, 0.0) << step;
+      }
+      EXPECT_LE(r.evaluation_time_s + r.linear_solver_time_s,
+                r.solver_time_s + 1e-6)
+          << step;
       if (!learning) {
         EXPECT_EQ(r.learn_time_s, 0.0) << step;
       } else if (step == 5) {
@@ -208,6 +222,7 @@ TEST(MpcController, ReportsWhereTheStageTimeWent) {
       }
       sim.Step(u);
     }
+    EXPECT_GE(iterating_stages, 4);
     // Fitting the hyperparameters of eight GPs costs more than any stage's
     // window update.
     if (learning) {
@@ -227,6 +242,8 @@ TEST(MpcController, ReportsWhereTheStageTimeWent) {
   EXPECT_GT(r.solve_time_s, 0.0);
   EXPECT_EQ(r.solver_time_s, 0.0);
   EXPECT_EQ(r.forecast_time_s, 0.0);
+  EXPECT_EQ(r.evaluation_time_s, 0.0);
+  EXPECT_EQ(r.linear_solver_time_s, -1.0);
 }
 
 TEST(Methods, ParsesPresetsCombinationsAndRejectsUnknownParts) {

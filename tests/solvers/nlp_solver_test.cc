@@ -486,6 +486,35 @@ TEST_P(NlpSolverTest, ReportsTheViolationOfTheReturnedPointHonestly) {
   }
 }
 
+TEST_P(NlpSolverTest, SplitsItsTimeIntoEvaluationsLinearAlgebraAndTheRest) {
+  // Every evaluation sleeps 1 ms: the evaluations' share has a floor.
+  constexpr double kSleep = 1e-3;
+  NlpSolverOptions options = TestOptions();
+  options.max_iterations = 5;
+  auto solver = MakeSolver(GetParam(), options);
+  ASSERT_NE(solver, nullptr);
+  DoubleIntegratorMpc problem(10, kSleep);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(problem.NumVariables());
+  const SolverSummary s = solver->Solve(problem, z.data(), nullptr);
+  ASSERT_NE(s.termination, SolverTermination::kFailed) << s.BriefReport();
+  // The number of evaluations closes the message: "... (N evaluations)".
+  const size_t open = s.message.rfind('(');
+  ASSERT_NE(open, std::string::npos) << s.message;
+  const int evaluations = std::stoi(s.message.substr(open + 1));
+  ASSERT_GT(evaluations, 0);
+  EXPECT_GE(s.evaluation_time_seconds, evaluations * kSleep) << s.message;
+  EXPECT_LE(s.evaluation_time_seconds, s.time_seconds);
+  if (GetParam() == "ipopt") {
+    EXPECT_EQ(s.linear_solver_time_seconds, -1.0);  // not reported
+  } else {
+    EXPECT_GT(s.linear_solver_time_seconds, 0.0) << s.BriefReport();
+    // Disjoint parts of the solve (Ceres times its linear solver with its
+    // own clock: a microsecond of slack).
+    EXPECT_LE(s.evaluation_time_seconds + s.linear_solver_time_seconds,
+              s.time_seconds + 1e-6);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllSolvers, NlpSolverTest,
                          ::testing::ValuesIn(NlpSolverNames()),
                          [](const auto& info) { return info.param; });

@@ -37,6 +37,11 @@ struct StageReport {
   double learn_time_s = 0.0;
   double forecast_time_s = 0.0;
   double solver_time_s = 0.0;
+  // Within solver_time_s: the model evaluations, and the solver's own
+  // linear algebra (-1 where the solver does not report it); see
+  // SolverSummary.
+  double evaluation_time_s = 0.0;
+  double linear_solver_time_s = -1.0;
   int iterations = 0;
   int evaluations = 0;  // model evaluations (propagations) by the solve
   int jacobian_evaluations = 0;  // those of them with sensitivities

@@ -117,6 +117,12 @@ struct SolverSummary {
   int iterations = 0;        // total inner iterations
   int outer_iterations = 0;  // AL outer loops (1 for the others)
   double time_seconds = 0.0;
+  // Where time_seconds went (wall time): in the problem's Evaluate, and in
+  // the solver's own linear algebra (the linear solver of Ceres' trust-
+  // region steps; the sqp's QPs). -1: not reported (ipopt). The rest is the
+  // solver's other work (line searches, the Gauss-Newton Hessian, copies).
+  double evaluation_time_seconds = 0.0;
+  double linear_solver_time_seconds = -1.0;
   double cost = 0.0;           // 1/2 ||r(z)||^2 at the returned z
   double max_violation = 0.0;  // max(0, max_i c_i(z))
   std::string message;
