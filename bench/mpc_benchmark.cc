@@ -261,9 +261,11 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   long evaluations = 0, jacobian_evaluations = 0;
   // The controller's own phases, summed over the timed steps.
   double learn_ms = 0.0, forecast_ms = 0.0, solver_ms = 0.0;
-  // Within the solver: the evaluations and its linear algebra (negative
-  // once the solver does not report it).
+  // Within the solver: the evaluations and its linear algebra (-1 if a
+  // stage that solved did not report it; a stage that fell back before
+  // solving has neither).
   double evaluation_ms = 0.0, linear_solver_ms = 0.0;
+  bool linear_solver_reported = true;
   for (auto _ : state) {
     state.PauseTiming();
     std::unique_ptr<Controller> controller = CreateController(spec, &error);
@@ -292,10 +294,10 @@ void BM_ControlStep(benchmark::State& state, std::string method,
       forecast_ms += 1e3 * report.forecast_time_s;
       solver_ms += 1e3 * report.solver_time_s;
       evaluation_ms += 1e3 * report.evaluation_time_s;
-      if (report.linear_solver_time_s < 0.0 || linear_solver_ms < 0.0) {
-        linear_solver_ms = -1.0;
-      } else {
+      if (report.linear_solver_time_s >= 0.0) {
         linear_solver_ms += 1e3 * report.linear_solver_time_s;
+      } else if (report.solver_time_s > 0.0) {
+        linear_solver_reported = false;
       }
       sim.Step(u);
       state.ResumeTiming();
@@ -324,7 +326,7 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   state.counters["solver_ms"] = n > 0 ? solver_ms / n : 0.0;
   state.counters["evaluation_ms"] = n > 0 ? evaluation_ms / n : 0.0;
   state.counters["linear_solver_ms"] =
-      n > 0 && linear_solver_ms >= 0.0 ? linear_solver_ms / n : -1.0;
+      n > 0 && linear_solver_reported ? linear_solver_ms / n : -1.0;
 }
 
 // The reference path's projection as a control step asks for it: the

@@ -284,8 +284,8 @@ def render(raw, args):
         split = all(step[m].get("evaluation_ms") is not None for m in phased)
         if split:
             lines += ["Within the solver: its model evaluations, and its own linear algebra (the linear solver of",
-                      "Ceres' trust-region steps, the QPs of `sqp`; IPOPT does not report it), with their",
-                      "shares of the solver's time."]
+                      "Ceres' trust-region steps, the QPs of `sqp`, the solves of IPOPT's primal-dual system), with",
+                      "their shares of the solver's time."]
         lines += ["", "| preset | mean step | learning | forecast | solver |"
                   + (" evaluations | linear algebra |" if split else "") + " rest |",
                   "|---|---|---|---|---|" + ("---|---|" if split else "") + "---|"]
@@ -348,7 +348,7 @@ def render(raw, args):
         lines += ["", "## Where a solve goes at K = 30 and K = 60 (M = 50)", "",
                   "The solves of the scaling table and of the study instance whose car pulls away (the risk",
                   "constraints inactive at both horizons), split as `SolverSummary` reports them: the model",
-                  "evaluations, the solver's linear algebra (Ceres' linear solver; the QPs of `sqp`), and the rest.",
+                  "evaluations, the solver's linear algebra (Ceres' linear solver, the QPs of `sqp`), and the rest.",
                   "The split is the mean over a benchmark run's solves, the solve time the median over the",
                   "repetitions, so the rest is approximate.", "",
                   "| instance | solver | K | solve | evaluations | in evaluations | in linear algebra | rest |",

@@ -13,8 +13,10 @@
 // (User_Requested_Stop) once max_time_seconds has passed; max_cpu_time is set
 // as well.
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <IpTimingStatistics.hpp>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -337,6 +339,13 @@ class IpoptSolver final : public NlpSolver {
     status = app->OptimizeTNLP(Ipopt::GetRawPtr(adapter));
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     if (Ipopt::IsValid(stats)) summary->iterations = stats->IterationCount();
+    // IPOPT's own linear algebra: the solves of its primal-dual system
+    // (factorisations, back solves, iterative refinement), wall time.
+    Ipopt::SmartPtr<Ipopt::IpoptData> data = app->IpoptDataObject();
+    if (Ipopt::IsValid(data)) {
+      summary->linear_solver_time_seconds =
+          data->TimingStats().PDSystemSolverTotal().TotalWallclockTime();
+    }
     summary->message = "ipopt: " + ToString(status);
 
     if (adapter->has_solution() && adapter->solution().allFinite()) {

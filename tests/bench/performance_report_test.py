@@ -29,7 +29,7 @@ def step(preset, median_ms, mean_ms=None, phases=True, split=True, **counters):
         c.update(learn_ms=0.1 * mean_ms, forecast_ms=0.05 * mean_ms, solver_ms=0.8 * mean_ms)
     if phases and split:
         # Half the solver's time in evaluations, a quarter in its linear
-        # algebra (IPOPT does not report it: -1).
+        # algebra (-1, not reported, for the ipopt row: shown as "-").
         c.update(evaluation_ms=0.4 * mean_ms,
                  linear_solver_ms=-1.0 if preset.endswith("ipopt") else 0.2 * mean_ms)
     c.update(counters)

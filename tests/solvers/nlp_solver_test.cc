@@ -504,15 +504,11 @@ TEST_P(NlpSolverTest, SplitsItsTimeIntoEvaluationsLinearAlgebraAndTheRest) {
   ASSERT_GT(evaluations, 0);
   EXPECT_GE(s.evaluation_time_seconds, evaluations * kSleep) << s.message;
   EXPECT_LE(s.evaluation_time_seconds, s.time_seconds);
-  if (GetParam() == "ipopt") {
-    EXPECT_EQ(s.linear_solver_time_seconds, -1.0);  // not reported
-  } else {
-    EXPECT_GT(s.linear_solver_time_seconds, 0.0) << s.BriefReport();
-    // Disjoint parts of the solve (Ceres times its linear solver with its
-    // own clock: a microsecond of slack).
-    EXPECT_LE(s.evaluation_time_seconds + s.linear_solver_time_seconds,
-              s.time_seconds + 1e-6);
-  }
+  EXPECT_GT(s.linear_solver_time_seconds, 0.0) << s.BriefReport();
+  // Disjoint parts of the solve (Ceres and IPOPT time their linear algebra
+  // with their own clocks: a microsecond of slack).
+  EXPECT_LE(s.evaluation_time_seconds + s.linear_solver_time_seconds,
+            s.time_seconds + 1e-6);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSolvers, NlpSolverTest,

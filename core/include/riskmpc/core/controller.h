@@ -38,8 +38,8 @@ struct StageReport {
   double forecast_time_s = 0.0;
   double solver_time_s = 0.0;
   // Within solver_time_s: the model evaluations, and the solver's own
-  // linear algebra (-1 where the solver does not report it); see
-  // SolverSummary.
+  // linear algebra (-1 where it is not reported, as for a stage that falls
+  // back before solving); see SolverSummary.
   double evaluation_time_s = 0.0;
   double linear_solver_time_s = -1.0;
   int iterations = 0;

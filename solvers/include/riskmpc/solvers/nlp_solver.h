@@ -119,8 +119,9 @@ struct SolverSummary {
   double time_seconds = 0.0;
   // Where time_seconds went (wall time): in the problem's Evaluate, and in
   // the solver's own linear algebra (the linear solver of Ceres' trust-
-  // region steps; the sqp's QPs). -1: not reported (ipopt). The rest is the
-  // solver's other work (line searches, the Gauss-Newton Hessian, copies).
+  // region steps; the sqp's QPs; the solves of IPOPT's primal-dual system).
+  // -1: not reported (a solve that failed before it started). The rest is
+  // the solver's other work (line searches, Hessians, copies).
   double evaluation_time_seconds = 0.0;
   double linear_solver_time_seconds = -1.0;
   double cost = 0.0;           // 1/2 ||r(z)||^2 at the returned z
