@@ -207,7 +207,7 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
       j["forecast_ms"] = 1e3 * report.forecast_time_s;
       j["solver_ms"] = 1e3 * report.solver_time_s;
       j["evaluation_ms"] = 1e3 * report.evaluation_time_s;
-      // -1: not reported (the stage fell back before any solve).
+      // -1: not reported (no solve ran this stage).
       j["linear_solver_ms"] = report.linear_solver_time_s < 0.0
                                   ? -1.0
                                   : 1e3 * report.linear_solver_time_s;
