@@ -275,7 +275,7 @@ def render(raw, args):
     if phased:
         lines += ["", "## Where the control step goes (means per step)", "",
                   "The controller times its phases (`StageReport`): the learning windows' update with any",
-                  "hyperparameter refits, the obstacle forecast, and the solver's `Solve`; \"rest\" is the stage's",
+                  "hyperparameter refits, the obstacle forecast, and the solver's `Solve`; \"rest of the stage\" is its",
                   "set-up (reference, lane corridor) and the checks of the returned plan. Means over the 150",
                   "timed steps, median over the repetitions; each column's median is taken on its own, so a",
                   "row need not add up exactly."]
@@ -287,7 +287,7 @@ def render(raw, args):
                       "Ceres' trust-region steps, the QPs of `sqp`, the solves of IPOPT's primal-dual system), with",
                       "their shares of the solver's time."]
         lines += ["", "| preset | mean step | learning | forecast | solver |"
-                  + (" evaluations | linear algebra |" if split else "") + " rest |",
+                  + (" evaluations | linear algebra |" if split else "") + " rest of the stage |",
                   "|---|---|---|---|---|" + ("---|---|" if split else "") + "---|"]
         for m in phased:
             # BM_ControlStep writes the phases with the mean step.
