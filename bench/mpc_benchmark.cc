@@ -39,6 +39,32 @@ namespace {
   std::abort();
 }
 
+// The solvers' split of their time (SolverSummary), summed over solves in
+// milliseconds: the evaluations and the linear algebra. The latter is
+// unreported (-1) once a solve that ran did not report it; a stage that
+// fell back before solving has neither.
+struct TimeSplit {
+  double evaluation_ms = 0.0;
+  double linear_solver_ms = 0.0;
+  bool linear_solver_reported = true;
+
+  void Add(double evaluation_s, double linear_solver_s, bool solved) {
+    evaluation_ms += 1e3 * evaluation_s;
+    if (linear_solver_s >= 0.0) {
+      linear_solver_ms += 1e3 * linear_solver_s;
+    } else if (solved) {
+      linear_solver_reported = false;
+    }
+  }
+  // Means over `count` solves or steps, as the counters evaluation_ms and
+  // linear_solver_ms.
+  void Report(double count, benchmark::State* state) const {
+    state->counters["evaluation_ms"] = count > 0 ? evaluation_ms / count : 0.0;
+    state->counters["linear_solver_ms"] =
+        count > 0 && linear_solver_reported ? linear_solver_ms / count : -1.0;
+  }
+};
+
 // Where the instance's car drives: at 3.3 m/s, slower than the ego, which
 // then closes in on it within a K = 60 horizon (6 s) but not within K = 30;
 // or at 6.5 m/s, pulling away, so that no horizon comes near it.
@@ -180,9 +206,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   start.head(start.size() - 2) = solved.tail(solved.size() - 2);
   int iterations = 0, evaluations = 0;
   double violation = 0.0;
-  // Where the solves' time went (SolverSummary's split), in milliseconds.
-  double evaluation_ms = 0.0, linear_solver_ms = 0.0;
-  bool linear_solver_reported = true;
+  TimeSplit split;  // where the solves' time went
   for (auto _ : state) {
     Eigen::VectorXd z = start;
     SolverWarmStart w = warm;
@@ -191,10 +215,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
     evaluations += problem.num_propagations() - before;
     iterations += s.iterations;
     violation = std::max(violation, s.max_violation);
-    evaluation_ms += 1e3 * s.evaluation_time_seconds;
-    linear_solver_ms += 1e3 * s.linear_solver_time_seconds;
-    linear_solver_reported =
-        linear_solver_reported && s.linear_solver_time_seconds >= 0.0;
+    split.Add(s.evaluation_time_seconds, s.linear_solver_time_seconds, true);
     benchmark::DoNotOptimize(z.data());
   }
   state.counters["iterations"] =
@@ -202,13 +223,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   state.counters["evaluations"] =
       benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
   state.counters["max_violation"] = violation;
-  state.counters["evaluation_ms"] =
-      benchmark::Counter(evaluation_ms, benchmark::Counter::kAvgIterations);
-  state.counters["linear_solver_ms"] =
-      linear_solver_reported
-          ? benchmark::Counter(linear_solver_ms,
-                               benchmark::Counter::kAvgIterations)
-          : benchmark::Counter(-1.0);
+  split.Report(static_cast<double>(state.iterations()), &state);
   // The reference solve: its iterations and whether it converged.
   state.counters["reference_iterations"] = first.iterations;
   state.counters["reference_converged"] =
@@ -261,11 +276,7 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   long evaluations = 0, jacobian_evaluations = 0;
   // The controller's own phases, summed over the timed steps.
   double learn_ms = 0.0, forecast_ms = 0.0, solver_ms = 0.0;
-  // Within the solver: the evaluations and its linear algebra (-1 if a
-  // stage that solved did not report it; a stage that fell back before
-  // solving has neither).
-  double evaluation_ms = 0.0, linear_solver_ms = 0.0;
-  bool linear_solver_reported = true;
+  TimeSplit split;  // within the solver
   for (auto _ : state) {
     state.PauseTiming();
     std::unique_ptr<Controller> controller = CreateController(spec, &error);
@@ -293,12 +304,8 @@ void BM_ControlStep(benchmark::State& state, std::string method,
       learn_ms += 1e3 * report.learn_time_s;
       forecast_ms += 1e3 * report.forecast_time_s;
       solver_ms += 1e3 * report.solver_time_s;
-      evaluation_ms += 1e3 * report.evaluation_time_s;
-      if (report.linear_solver_time_s >= 0.0) {
-        linear_solver_ms += 1e3 * report.linear_solver_time_s;
-      } else if (report.solver_time_s > 0.0) {
-        linear_solver_reported = false;
-      }
+      split.Add(report.evaluation_time_s, report.linear_solver_time_s,
+                report.solver_time_s > 0.0);
       sim.Step(u);
       state.ResumeTiming();
     }
@@ -324,9 +331,7 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   state.counters["learn_ms"] = n > 0 ? learn_ms / n : 0.0;
   state.counters["forecast_ms"] = n > 0 ? forecast_ms / n : 0.0;
   state.counters["solver_ms"] = n > 0 ? solver_ms / n : 0.0;
-  state.counters["evaluation_ms"] = n > 0 ? evaluation_ms / n : 0.0;
-  state.counters["linear_solver_ms"] =
-      n > 0 && linear_solver_reported ? linear_solver_ms / n : -1.0;
+  split.Report(static_cast<double>(n), &state);
 }
 
 // The reference path's projection as a control step asks for it: the

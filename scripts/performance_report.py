@@ -164,6 +164,12 @@ def render(raw, args):
     def g(name):
         return med.get(name)
 
+    def solve(sv, k, m=50, variant=""):  # a DR-UT-MPC BM_Solve's name
+        return f"BM_Solve/ut/dr_cvar_bound/{sv}/{variant}K:{k}/M:{m}"
+
+    def sc(sname, key):  # a counter of a BM_Solve run
+        return counters(raw["mpc_solve"], sname, key)
+
     def ms(v):
         return "-" if v is None else f"{v / 1e3:.2f} ms"
 
@@ -204,11 +210,8 @@ def render(raw, args):
                       for k, m in ((30, 50), (60, 50), (30, 200)))
     # The growth on the instance whose car pulls away (risk constraints
     # inactive at both horizons), with the evaluations each solve made.
-    away = {(sv, k): g(f"BM_Solve/ut/dr_cvar_bound/{sv}/pulling_away_car/K:{k}/M:50")
-            for sv in ("ceres_al", "sqp") for k in (30, 60)}
-    away_evals = {(sv, k): counters(raw["mpc_solve"], f"BM_Solve/ut/dr_cvar_bound/{sv}/pulling_away_car/K:{k}/M:50",
-                                    "evaluations")
-                  for sv in ("ceres_al", "sqp") for k in (30, 60)}
+    away = {(sv, k): solve(sv, k, variant="pulling_away_car/") for sv in ("ceres_al", "sqp") for k in (30, 60)}
+    away_found = all(g(n) is not None and sc(n, "evaluations") is not None for n in away.values())
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -250,10 +253,10 @@ def render(raw, args):
         f"| (not a target; a study, other iterates) the same solves with Ceres' trust-region step from the normal equations (dense_normal_cholesky) | K = 60 / K = 30: {ms(c60)} / {ms(c30)} = {ratio(c60, c30)}x; M = 200 / M = 50: {ms(c200)} / {ms(c30)} = {ratio(c200, c30)}x; K = 30, M = 50: {ratio(c30, s30)}x the presets' solve | - |"
     ] if c30 is not None else []) + ([
         "| (not a target; a study, another instance) K = 60 / K = 30 where the car pulls away, so that no horizon comes near it |"
-        + " " + "; ".join(f"{sv}: {ms(away[sv, 60])} / {ms(away[sv, 30])} = {ratio(away[sv, 60], away[sv, 30])}x"
-                    f" ({away_evals[sv, 60]:.0f} / {away_evals[sv, 30]:.0f} evaluations)"
+        + " " + "; ".join(f"{sv}: {ms(g(away[sv, 60]))} / {ms(g(away[sv, 30]))} = {ratio(g(away[sv, 60]), g(away[sv, 30]))}x"
+                    f" ({sc(away[sv, 60], 'evaluations'):.0f} / {sc(away[sv, 30], 'evaluations'):.0f} evaluations)"
                     for sv in ("ceres_al", "sqp")) + " | - |"
-    ] if None not in away.values() and None not in away_evals.values() else []) + [
+    ] if away_found else []) + [
         f"| sparse GP (m = 50 at a 2000-point window) <= 2x exact GP at M = 50, per prediction with Jacobians | {us(sparse)} / {us(exact50)} = {ratio(sparse, exact50)}x | {verdict(sparse is not None and exact50 is not None and sparse <= 2 * exact50)} |",
         "",
         "## Control step per preset (`mpc_benchmark --benchmark_filter=BM_ControlStep`)",
@@ -313,12 +316,12 @@ def render(raw, args):
               "|---|---|---|---|---|---|---|---|---|"]
 
     def reference(sname):
-        it = counters(raw["mpc_solve"], sname, "reference_iterations")
-        conv = counters(raw["mpc_solve"], sname, "reference_converged")
+        it = sc(sname, "reference_iterations")
+        conv = sc(sname, "reference_converged")
         if it is None:
             return "-"
         # Where it ended infeasible, by how much (absent from older JSON).
-        viol = counters(raw["mpc_solve"], sname, "reference_violation")
+        viol = sc(sname, "reference_violation")
         infeasible = f", violation {viol:.3g}" if viol else ""
         return f"{it:.0f} ({'c' if conv else 'n'}{infeasible})"
 
@@ -335,10 +338,9 @@ def render(raw, args):
     for label, infix in (("fixed", ""), ("car pulling away", "pulling_away_car/")):
         for sv in ("ceres_al", "sqp"):
             for k in (30, 60):
-                sname = f"BM_Solve/ut/dr_cvar_bound/{sv}/{infix}K:{k}/M:50"
-                t, ev = g(sname), counters(raw["mpc_solve"], sname, "evaluation_ms")
-                la = counters(raw["mpc_solve"], sname, "linear_solver_ms")
-                n_ev = counters(raw["mpc_solve"], sname, "evaluations")
+                sname = solve(sv, k, variant=infix)
+                t, ev, la = g(sname), sc(sname, "evaluation_ms"), sc(sname, "linear_solver_ms")
+                n_ev = sc(sname, "evaluations")
                 if t is None or ev is None or la is None:
                     continue
                 total = t / 1e3  # ms
