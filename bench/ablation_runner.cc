@@ -412,7 +412,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "min_lengthscale",
       "ceres_line_search_interpolation",
       "ceres_trust_region",
-      "ceres_linear_solver"};
+      "ceres_linear_solver",
+      "sqp_qp_solver"};
   // The Ceres settings named by string, each flag with its field.
   static const std::map<std::string, std::string CeresSettings::*> kCeresNames =
       {{"ceres_line_search_interpolation",
@@ -529,6 +530,15 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
         return false;
       }
       o.ceres = ceres;
+    } else if (name == "sqp_qp_solver") {
+      NlpSolverOptions solver_options;
+      solver_options.sqp_qp_solver = value;
+      std::string why;
+      if (!solver_options.IsValid(&why)) {
+        *err = "--sqp_qp_solver: " + why;
+        return false;
+      }
+      o.sqp_qp_solver = value;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
         o.format = AblationFormat::kMarkdown;
@@ -613,6 +623,9 @@ prints per-method statistics in the style of the paper's Table I.
   --ceres_linear_solver=dense_qr|dense_normal_cholesky
                              how Ceres solves for the trust-region step
                              (default dense_qr, the presets'; a study)
+  --sqp_qp_solver=dual_active_set|interior_point
+                             sqp's QP solver (default dual_active_set, the
+                             presets'; interior_point alone: a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -687,6 +700,7 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
   spec.min_lengthscale = settings.min_lengthscale;
   spec.ceres = settings.ceres;
+  spec.sqp_qp_solver = settings.sqp_qp_solver;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -875,6 +889,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["stop_on_collision"] = report.stop_on_collision;
   j["min_lengthscale"] = report.min_lengthscale;
   CeresToJson(report.ceres, &j);
+  j["sqp_qp_solver"] = report.sqp_qp_solver;
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -930,6 +945,9 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
     os << ", GP lengthscales >= " << report.min_lengthscale;
   }
   os << DescribeCeres(report.ceres);
+  if (report.sqp_qp_solver != AblationOptions().sqp_qp_solver) {
+    os << ", sqp's QP solver " << report.sqp_qp_solver;
+  }
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
@@ -1062,6 +1080,7 @@ Json ConfigJson(const AblationReport& report) {
   c["stop_on_collision"] = report.stop_on_collision;
   c["min_lengthscale"] = report.min_lengthscale;
   CeresToJson(report.ceres, &c);
+  c["sqp_qp_solver"] = report.sqp_qp_solver;
   return c;
 }
 
@@ -1136,6 +1155,9 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
         merged.min_lengthscale = c.value("min_lengthscale", 0.0);
         merged.ceres = CeresFromJson(c);
+        // Shards of the versions before the key solved sqp's QPs with the
+        // interior-point method.
+        merged.sqp_qp_solver = c.value("sqp_qp_solver", "interior_point");
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1306,6 +1328,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.stop_on_collision = o.stop_on_collision;
   report.min_lengthscale = o.min_lengthscale;
   report.ceres = o.ceres;
+  report.sqp_qp_solver = o.sqp_qp_solver;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1315,6 +1338,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.stop_on_collision = o.stop_on_collision;
   settings.min_lengthscale = o.min_lengthscale;
   settings.ceres = o.ceres;
+  settings.sqp_qp_solver = o.sqp_qp_solver;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

@@ -178,7 +178,7 @@ struct Instance {
 // K = 60 and M = 100, 200 used the whole budget.)
 void BM_Solve(benchmark::State& state, std::string propagation,
               std::string risk, std::string solver_name, CeresSettings ceres,
-              double car_speed) {
+              std::string sqp_qp_solver, double car_speed) {
   const int horizon = static_cast<int>(state.range(0));
   const int window = static_cast<int>(state.range(1));
   Instance instance(horizon, window, car_speed);
@@ -187,6 +187,7 @@ void BM_Solve(benchmark::State& state, std::string propagation,
   auto measure = CreateRiskMeasure(risk, RiskOptions(), &error);
   NlpSolverOptions so = MpcController::Options::DefaultSolverOptions();
   ceres.ApplyTo(&so);
+  so.sqp_qp_solver = sqp_qp_solver;
   auto solver = CreateNlpSolver(solver_name, so, &error);
   if (!propagator || !measure || !solver) Die(error);
   MpcProblemOptions po;
@@ -258,18 +259,20 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 // window fills at 50), then kTimedSteps steps through the intersection, each
 // timed alone. The counters give the median, p95 and mean per step over all
 // timed steps, the fallback stages, and the model evaluations per step; the
-// targets are medians. ceres: how ceres_al configures Ceres (the presets'
-// by default; the others for a study).
+// targets are medians. ceres: how ceres_al configures Ceres, and
+// sqp_qp_solver sqp's QP solver (the presets' by default; the others for a
+// study).
 constexpr int kTimedSteps = 150;
 
 void BM_ControlStep(benchmark::State& state, std::string method,
-                    CeresSettings ceres) {
+                    CeresSettings ceres, std::string sqp_qp_solver) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
   if (!scenario) Die(error);
   MethodSpec spec;
   if (!ParseMethod(method, &spec, &error)) Die(error);
   spec.ceres = ceres;
+  spec.sqp_qp_solver = sqp_qp_solver;
   const int warmup = 60;
   std::vector<double> step_ms;
   int fallbacks = 0;
@@ -357,6 +360,10 @@ void BM_ReferenceProjection(benchmark::State& state) {
 BENCHMARK(BM_ReferenceProjection)->Unit(benchmark::kMicrosecond);
 
 // The presets' Ceres settings with one of them changed, for a study.
+// sqp's QP solver: the presets', and the interior-point QP alone (a study).
+const char kPresetQp[] = "dual_active_set";
+const char kInteriorPointQp[] = "interior_point";
+
 CeresSettings WithCeres(std::string CeresSettings::*field,
                         const std::string& value) {
   CeresSettings ceres;
@@ -378,7 +385,7 @@ void RegisterAll() {
       for (const std::string& s : NlpSolverNames()) {
         auto* b = benchmark::RegisterBenchmark(
             ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s,
-            CeresSettings(), kSlowCar);
+            CeresSettings(), kPresetQp, kSlowCar);
         b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
         // The full size grid for the paper's propagator, K = 30, M = 50 for
         // the other combinations.
@@ -396,7 +403,7 @@ void RegisterAll() {
       WithCeres(&CeresSettings::linear_solver, "dense_normal_cholesky");
   auto* cholesky = benchmark::RegisterBenchmark(
       "BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky", BM_Solve,
-      "ut", "dr_cvar_bound", "ceres_al", normal_equations, kSlowCar);
+      "ut", "dr_cvar_bound", "ceres_al", normal_equations, kPresetQp, kSlowCar);
   cholesky->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
   for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}, {30, 200}}) {
     cholesky->Args(sz);
@@ -408,11 +415,21 @@ void RegisterAll() {
     auto* away = benchmark::RegisterBenchmark(
         ("BM_Solve/ut/dr_cvar_bound/" + std::string(s) + "/pulling_away_car")
             .c_str(),
-        BM_Solve, "ut", "dr_cvar_bound", s, CeresSettings(), kPullingAwayCar);
+        BM_Solve, "ut", "dr_cvar_bound", s, CeresSettings(), kPresetQp,
+        kPullingAwayCar);
     away->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
     for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
       away->Args(sz);
     }
+  }
+  // A study: sqp with the interior-point QP alone, the QP of the versions
+  // before the dual active set (other iterates).
+  auto* interior = benchmark::RegisterBenchmark(
+      "BM_Solve/ut/dr_cvar_bound/sqp/interior_point_qp", BM_Solve, "ut",
+      "dr_cvar_bound", "sqp", CeresSettings(), kInteriorPointQp, kSlowCar);
+  interior->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+  for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
+    interior->Args(sz);
   }
   std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
                                     "dr-ut-mpc"};
@@ -423,7 +440,14 @@ void RegisterAll() {
   steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m, CeresSettings())
+                                 BM_ControlStep, m, CeresSettings(), kPresetQp)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
+  }
+  for (const std::string m : {"dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_ControlStep/" + m + "/interior_point_qp").c_str(), BM_ControlStep,
+        m, CeresSettings(), kInteriorPointQp)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
@@ -443,7 +467,7 @@ void RegisterAll() {
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          ceres)
+          ceres, kPresetQp)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }

@@ -44,6 +44,11 @@ def ablation_flags(published):
         value = published.get(key, default)
         if value != default:
             flags.append(f"--{key}={value}")
+    # The files written before the key solved sqp's QPs with the interior-
+    # point method.
+    qp = published.get("sqp_qp_solver", "interior_point")
+    if qp != "dual_active_set":
+        flags.append(f"--sqp_qp_solver={qp}")
     return flags
 
 

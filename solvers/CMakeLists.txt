@@ -8,6 +8,7 @@ set(RISKMPC_SOLVERS_SOURCES
   src/ceres_penalty_solver.cc
   src/ceres_al_solver.cc
   src/dense_qp.cc
+  src/dual_active_set_qp.cc
   src/sqp_solver.cc)
 if(RISKMPC_WITH_IPOPT)
   list(APPEND RISKMPC_SOLVERS_SOURCES src/ipopt_solver.cc)

@@ -180,6 +180,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
   spec.ceres.ApplyTo(&o.solver_options);
+  o.solver_options.sqp_qp_solver = spec.sqp_qp_solver;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;

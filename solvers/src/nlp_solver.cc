@@ -127,6 +127,11 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
     return fail("sqp_regularization must be finite and >= 0, got " +
                 number(sqp_regularization));
   }
+  if (sqp_qp_solver != "dual_active_set" && sqp_qp_solver != "interior_point") {
+    return fail(
+        "sqp_qp_solver must be dual_active_set or interior_point, got '" +
+        sqp_qp_solver + "'");
+  }
   if (sqp_max_qp_iterations < 1) {
     return fail("sqp_max_qp_iterations must be >= 1, got " +
                 std::to_string(sqp_max_qp_iterations));

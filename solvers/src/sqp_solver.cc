@@ -4,7 +4,9 @@
 //
 //   min_d 1/2 ||r + J d||^2   s.t.  c + C d <= s,  s >= 0,  z + d in the box,
 //
-// (the l1-elastic QP of dense_qp.h, always feasible) and takes the step that
+// (by default with the dual active-set QP of dual_active_set_qp.h, and the
+// l1-elastic QP of dense_qp.h, always feasible, where that one does not
+// apply) and takes the step that
 // decreases the exact l1 merit 1/2||r||^2 + nu sum max(0, c_i) (Armijo
 // backtracking, nu above the QP multipliers). One evaluation with Jacobians
 // per iteration is what makes it cheap: the augmented Lagrangian spends many
@@ -19,6 +21,7 @@
 
 #include "builtin_nlp_solvers.h"
 #include "dense_qp.h"
+#include "dual_active_set_qp.h"
 #include "nlp_evaluator.h"
 
 namespace riskmpc {
@@ -73,19 +76,44 @@ class SqpSolver final : public NlpSolver {
     DenseQp::Options qp_options;
     qp_options.max_iterations = options_.sqp_max_qp_iterations;
     DenseQp qp(qp_options);
+    DualActiveSetQp active_set_qp;
+    const bool active_set = options_.sqp_qp_solver == "dual_active_set";
     Eigen::MatrixXd H(n, n);
-    Eigen::VectorXd gradient, trial(n);
+    Eigen::VectorXd gradient, trial(n), lo(n), hi(n);
     RowMajorMatrix C;
     Eigen::VectorXd c;
     // The QPs are the solver's linear algebra (its time split).
     summary->linear_solver_time_seconds = 0.0;
+    // The step and multipliers of the QP solved last, in the buffers of the
+    // solver that solved it.
+    struct QpStep {
+      bool ok = false;
+      const char* message = "";
+      const Eigen::VectorXd* x = nullptr;
+      const Eigen::VectorXd* y = nullptr;
+    };
     auto solve_qp = [&](const Eigen::VectorXd& b, double elastic) {
       const WallTimer qp_timer;
-      const DenseQp::Result r =
-          qp.Solve(H, gradient, C, b, evaluator->lower() - z,
-                   evaluator->upper() - z, elastic);
+      lo = evaluator->lower() - z;
+      hi = evaluator->upper() - z;
+      QpStep step;
+      if (active_set) {
+        // Its solution is the elastic QP's when every multiplier is below
+        // the elastic weight (the slacks are then zero).
+        const DualActiveSetQp::Result r =
+            active_set_qp.Solve(H, gradient, C, b, lo, hi);
+        const Eigen::VectorXd& y = active_set_qp.multipliers();
+        if (r.status == DualActiveSetQp::Status::kSolved &&
+            (y.size() == 0 || y.maxCoeff() <= elastic)) {
+          step = {true, r.message, &active_set_qp.x(), &y};
+        }
+      }
+      if (!step.ok) {
+        const DenseQp::Result r = qp.Solve(H, gradient, C, b, lo, hi, elastic);
+        step = {r.ok, r.message, &qp.x(), &qp.multipliers()};
+      }
       summary->linear_solver_time_seconds += qp_timer.Seconds();
-      return r;
+      return step;
     };
 
     const NlpEvaluator::Point* p = evaluator->Evaluate(z_ptr, true);
@@ -128,7 +156,7 @@ class SqpSolver final : public NlpSolver {
       const double elastic =
           std::max(options_.sqp_elastic_weight,
                    10.0 * (lambda->size() > 0 ? lambda->maxCoeff() : 0.0));
-      const DenseQp::Result qp_result = solve_qp(-c, elastic);
+      const QpStep qp_result = solve_qp(-c, elastic);
       if (!qp_result.ok) {
         summary->termination = violation > tol
                                    ? SolverTermination::kInfeasible
@@ -137,8 +165,8 @@ class SqpSolver final : public NlpSolver {
         return;
       }
       // Copies: a second-order correction re-uses the QP's buffers.
-      const Eigen::VectorXd d = qp.x();
-      const Eigen::VectorXd y = qp.multipliers();
+      const Eigen::VectorXd d = *qp_result.x;
+      const Eigen::VectorXd y = *qp_result.y;
 
       // Converged: feasible, and the QP step or the KKT residual vanishes.
       const double step = d.size() > 0 ? d.lpNorm<Eigen::Infinity>() : 0.0;
@@ -209,8 +237,9 @@ class SqpSolver final : public NlpSolver {
               evaluator->Evaluate(trial.data(), false);
           if (q != nullptr) {
             const Eigen::VectorXd corrected_b = C * d - q->constraints;
-            if (solve_qp(corrected_b, elastic).ok) {
-              Eigen::VectorXd soc = z + qp.x();
+            const QpStep corrected = solve_qp(corrected_b, elastic);
+            if (corrected.ok) {
+              Eigen::VectorXd soc = z + *corrected.x;
               evaluator->Project(soc.data());
               if (try_point(soc, 1.0)) {
                 trial = soc;

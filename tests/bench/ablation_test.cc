@@ -123,6 +123,10 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_EQ(from_flags.linear_solver, solver_defaults.linear_solver);
   EXPECT_EQ(from_flags.ceres_line_search_interpolation,
             solver_defaults.ceres_line_search_interpolation);
+  // sqp's QP solver as the presets and the solver options choose it.
+  EXPECT_EQ(o.sqp_qp_solver, "dual_active_set");
+  EXPECT_EQ(o.sqp_qp_solver, solver_defaults.sqp_qp_solver);
+  EXPECT_EQ(o.sqp_qp_solver, MethodSpec().sqp_qp_solver);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -150,7 +154,8 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "bisection",
                                   "--ceres_trust_region=dogleg",
                                   "--ceres_linear_solver",
-                                  "dense_normal_cholesky"},
+                                  "dense_normal_cholesky",
+                                  "--sqp_qp_solver=interior_point"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -172,6 +177,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.ceres.line_search_interpolation, "bisection");
   EXPECT_EQ(o.ceres.trust_region, "dogleg");
   EXPECT_EQ(o.ceres.linear_solver, "dense_normal_cholesky");
+  EXPECT_EQ(o.sqp_qp_solver, "interior_point");
 }
 
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
@@ -214,6 +220,8 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
       {{"--ceres_trust_region="}, "--ceres_trust_region"},
       {{"--ceres_linear_solver=sparse_schur"}, "--ceres_linear_solver"},
       {{"--ceres_linear_solver"}, "--ceres_linear_solver"},
+      {{"--sqp_qp_solver=simplex"}, "--sqp_qp_solver"},
+      {{"--sqp_qp_solver="}, "--sqp_qp_solver"},
       {{"--methods=a,,b"}, "--methods"},
       {{"--methods=a,a"}, "--methods"},
       {{"--frobnicate=1"}, "--frobnicate"},
@@ -598,6 +606,28 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   ASSERT_TRUE(MergeShardFiles({c0, c1}, &report, &error)) << error;
   EXPECT_EQ(report.ceres.linear_solver, "dense_normal_cholesky");
   EXPECT_EQ(report.ceres.trust_region, "levenberg_marquardt");
+  // The same for sqp's QP solver; shards written before the key solved
+  // with the interior-point QP.
+  const std::string q1 = TempPath("q1.json");
+  ASSERT_EQ(RunMain(With(args, {"--sqp_qp_solver=interior_point", "--shard=1/2",
+                                "--output=" + q1}))
+                .code,
+            0);
+  EXPECT_FALSE(MergeShardFiles({s0, q1}, &report, &error));
+  EXPECT_NE(error.find("sqp_qp_solver"), std::string::npos) << error;
+  std::vector<std::string> without_key;
+  for (const std::string& path : {s0, s1}) {
+    std::ifstream in(path);
+    nlohmann::json shard = nlohmann::json::parse(in);
+    shard["config"].erase("sqp_qp_solver");
+    without_key.push_back(shard.dump());
+  }
+  ASSERT_TRUE(
+      MergeShardTexts(without_key, {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_EQ(report.sqp_qp_solver, "interior_point");
+  ASSERT_TRUE(MergeShardFiles({s0, s1}, &report, &error)) << error;
+  EXPECT_EQ(report.sqp_qp_solver, "dual_active_set");
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -720,6 +750,27 @@ TEST(AblationMain, PassesEachCeresSettingToTheSolver) {
     EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
               b["results"][0]["runs_detail"][0]["total_cost"])
         << key;
+  }
+}
+
+TEST(AblationMain, PassesTheQpSolverToSqp) {
+  // The interior-point QP stops inside the feasible set, the dual active
+  // set on its boundary: other steps, and so another run of an sqp method;
+  // a ceres_al method is the same run with either.
+  for (const std::string method : {"dr-ut-mpc@sqp", "dr-ut-mpc"}) {
+    const std::string m = "--methods=" + method;
+    const nlohmann::json a = ShortLearnedRun({m});
+    const nlohmann::json b =
+        ShortLearnedRun({m, "--sqp_qp_solver=interior_point"});
+    EXPECT_EQ(a["sqp_qp_solver"], "dual_active_set");
+    EXPECT_EQ(b["sqp_qp_solver"], "interior_point");
+    const nlohmann::json& ra = a["results"][0]["runs_detail"][0];
+    const nlohmann::json& rb = b["results"][0]["runs_detail"][0];
+    if (method == "dr-ut-mpc") {
+      EXPECT_EQ(ra, rb);
+    } else {
+      EXPECT_NE(ra["total_cost"], rb["total_cost"]);
+    }
   }
 }
 

@@ -10,3 +10,8 @@ riskmpc_add_test(solvers solvers_dense_qp_test
 # The QP is internal to the solvers module.
 target_include_directories(solvers_dense_qp_test PRIVATE
   ${PROJECT_SOURCE_DIR}/solvers/src)
+riskmpc_add_test(solvers solvers_dual_active_set_qp_test
+  SOURCES dual_active_set_qp_test.cc
+  DEPS riskmpc::solvers riskmpc_test_support)
+target_include_directories(solvers_dual_active_set_qp_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/solvers/src)

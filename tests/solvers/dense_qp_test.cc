@@ -5,12 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <fstream>
 #include <limits>
-#include <sstream>
 #include <string>
 
 #include "allocation_counter.h"
+#include "qp_instance.h"
 
 namespace riskmpc {
 namespace internal {
@@ -113,49 +112,6 @@ TEST(DenseQp, MeetsTheKktConditionsOfARandomQpWithBoxAndConstraints) {
     }
   }
   EXPECT_GT(active + (y.array() > 1e-6).count(), 0);  // not a trivial case
-}
-
-struct QpInstance {
-  Eigen::MatrixXd H;
-  Eigen::VectorXd g, b, lo, hi;
-  RowMajorMatrix A;
-  double w = 0.0;
-};
-
-bool LoadQp(const std::string& path, QpInstance* qp) {
-  std::ifstream in(path);
-  std::string line;
-  int n = -1, m = -1;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream s(line);
-    if (n < 0) {
-      s >> n >> m >> qp->w;
-      qp->H = Eigen::MatrixXd::Zero(n, n);
-      qp->A = RowMajorMatrix::Zero(m, n);
-      qp->g.resize(n);
-      qp->b.resize(m);
-      qp->lo.resize(n);
-      qp->hi.resize(n);
-      continue;
-    }
-    std::string tag;
-    int i = 0, j = 0;
-    s >> tag >> i;
-    if (tag == "H") {
-      s >> j >> qp->H(i, j);
-      qp->H(j, i) = qp->H(i, j);
-    } else if (tag == "A") {
-      s >> j >> qp->A(i, j);
-    } else if (tag == "g") {
-      s >> qp->g[i];
-    } else if (tag == "b") {
-      s >> qp->b[i];
-    } else if (tag == "box") {
-      s >> qp->lo[i] >> qp->hi[i];
-    }
-  }
-  return n > 0;
 }
 
 // A QP of the sqp solver's first step on the benchmark's DR-UT instance.

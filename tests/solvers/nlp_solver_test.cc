@@ -706,6 +706,11 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
     values_only.ceres_line_search_interpolation = interpolation;
     configurations.emplace_back("ceres_al", values_only);
   }
+  for (const char* qp : {"dual_active_set", "interior_point"}) {
+    NlpSolverOptions sqp = options;
+    sqp.sqp_qp_solver = qp;
+    configurations.emplace_back("sqp", sqp);
+  }
   double reference = 0.0;
   for (size_t i = 0; i < configurations.size(); ++i) {
     auto solver = MakeSolver(configurations[i].first, configurations[i].second);
@@ -837,6 +842,8 @@ TEST(NlpSolverOptions, RejectsBadValuesNamingTheField) {
       {[](NlpSolverOptions* o) { o->ipopt_limited_memory_history = 0; },
        "ipopt_limited_memory_history"},
       {[](NlpSolverOptions* o) { o->ipopt_hessian = "bfgs"; }, "ipopt_hessian"},
+      {[](NlpSolverOptions* o) { o->sqp_qp_solver = "simplex"; },
+       "sqp_qp_solver"},
   };
   EXPECT_TRUE(NlpSolverOptions().IsValid(nullptr));
   for (const Case& c : cases) {

@@ -57,6 +57,10 @@ struct MethodSpec {
   // obstacles), in standardised input units; 0: none (the paper's fit).
   double min_lengthscale = 0.0;
   CeresSettings ceres;  // ceres_penalty and ceres_al
+  // sqp's QP solver (NlpSolverOptions::sqp_qp_solver): the presets'
+  // "dual_active_set", or "interior_point" for a study (ablation
+  // --sqp_qp_solver).
+  std::string sqp_qp_solver = "dual_active_set";
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the

@@ -1,7 +1,7 @@
 // The solver plugin family: each solves an NlpProblem from a warm start and
 // returns a Summary, the way ceres::Solve does. Built-ins: "ceres_penalty"
 // (quadratic penalty in one Ceres solve), "ceres_al" (augmented Lagrangian
-// around Ceres), "sqp" (Gauss-Newton SQP with an interior-point QP; a
+// around Ceres), "sqp" (Gauss-Newton SQP with a dual active-set QP; a
 // real-time iteration at max_iterations = 1 or 2) and "ipopt" (interior
 // point, when built with IPOPT); see
 // docs/solvers.md.
@@ -85,6 +85,13 @@ struct NlpSolverOptions {
   double sqp_decrease_tolerance = 1e-10;
   // sqp: J^T J + this * max(1, max diag) I keeps the QP strictly convex.
   double sqp_regularization = 1e-10;
+  // sqp: the QP solver. "dual_active_set": the Goldfarb-Idnani method,
+  // exact and several times faster on an MPC step's QP, with the
+  // interior-point QP as its fallback where the linearised constraints
+  // cannot be met, a multiplier exceeds the elastic weight, or it fails.
+  // "interior_point": the elastic interior-point QP alone (the sqp of
+  // versions before the dual active set; docs/solvers.md).
+  std::string sqp_qp_solver = "dual_active_set";
   // sqp: interior-point iterations per QP.
   int sqp_max_qp_iterations = 60;
   // ipopt: the "tol" option (scaled NLP error at convergence).

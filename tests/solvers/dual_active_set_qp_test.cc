@@ -1,0 +1,254 @@
+// The dual active-set QP of the sqp solver against closed forms, the KKT
+// conditions (which identify the optimum of a strictly convex QP) and the
+// interior-point QP.
+#include "dual_active_set_qp.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <limits>
+#include <string>
+
+#include "allocation_counter.h"
+#include "dense_qp.h"
+#include "qp_instance.h"
+
+namespace riskmpc {
+namespace internal {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+using Status = DualActiveSetQp::Status;
+
+Eigen::MatrixXd RandomSpd(int n, unsigned seed) {
+  std::srand(seed);
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, n);
+  return B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+}
+
+double Objective(const QpInstance& p, const Eigen::VectorXd& x) {
+  return 0.5 * x.dot(p.H * x) + p.g.dot(x);
+}
+
+// The KKT conditions with the bound multipliers eliminated: feasible, y >=
+// 0 and complementary, and the gradient of the Lagrangian zero at a free
+// variable and pointing out of the box at one on a bound.
+void ExpectKkt(const QpInstance& p, const Eigen::VectorXd& x,
+               const Eigen::VectorXd& y, double tol) {
+  const double scale = 1.0 + p.g.lpNorm<Eigen::Infinity>();
+  if (p.b.size() > 0) {
+    EXPECT_LE((p.A * x - p.b).maxCoeff(), tol);
+    EXPECT_GE(y.minCoeff(), 0.0);
+  }
+  for (int i = 0; i < p.b.size(); ++i) {
+    EXPECT_LT(y[i] * std::abs(p.b[i] - p.A.row(i).dot(x)), tol * scale) << i;
+  }
+  const Eigen::VectorXd grad = p.H * x + p.g + p.A.transpose() * y;
+  for (int i = 0; i < p.g.size(); ++i) {
+    EXPECT_GE(x[i], p.lo[i] - tol) << i;
+    EXPECT_LE(x[i], p.hi[i] + tol) << i;
+    if (x[i] <= p.lo[i] + tol) {
+      EXPECT_GE(grad[i], -tol * scale) << i;
+    } else if (x[i] >= p.hi[i] - tol) {
+      EXPECT_LE(grad[i], tol * scale) << i;
+    } else {
+      EXPECT_NEAR(grad[i], 0.0, tol * scale) << i;
+    }
+  }
+}
+
+QpInstance Unbounded(const Eigen::MatrixXd& H, const Eigen::VectorXd& g) {
+  QpInstance p;
+  p.H = H;
+  p.g = g;
+  p.A = RowMajorMatrix(0, g.size());
+  p.b.resize(0);
+  p.lo = Eigen::VectorXd::Constant(g.size(), -kInf);
+  p.hi = Eigen::VectorXd::Constant(g.size(), kInf);
+  return p;
+}
+
+DualActiveSetQp::Result Solve(DualActiveSetQp* qp, const QpInstance& p) {
+  return qp->Solve(p.H, p.g, p.A, p.b, p.lo, p.hi);
+}
+
+TEST(DualActiveSetQp, SolvesAnUnconstrainedQpInClosedForm) {
+  const QpInstance p =
+      Unbounded(RandomSpd(6, 1), Eigen::VectorXd::LinSpaced(6, -1.0, 2.0));
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  ASSERT_EQ(r.status, Status::kSolved) << r.message;
+  EXPECT_EQ(r.changes, 0);
+  const Eigen::VectorXd expected = -p.H.llt().solve(p.g);
+  EXPECT_LT((qp.x() - expected).lpNorm<Eigen::Infinity>(), 1e-12);
+}
+
+// A diagonal H separates the QP: each x_i is its own minimiser -g_i / h_i
+// clamped to [lo_i, hi_i].
+TEST(DualActiveSetQp, ClampsTheMinimiserOfASeparableQpToTheBox) {
+  QpInstance p = Unbounded(Eigen::Vector4d(1.0, 2.0, 4.0, 0.5).asDiagonal(),
+                           Eigen::Vector4d(-3.0, 1.0, 0.2, -0.1));
+  p.lo = Eigen::Vector4d(-1.0, -0.25, -kInf, 0.3);
+  p.hi = Eigen::Vector4d(2.0, kInf, 1.0, 0.3);  // x_3 fixed
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  ASSERT_EQ(r.status, Status::kSolved) << r.message;
+  EXPECT_NEAR(qp.x()[0], 2.0, 1e-14);    // 3 clamped to 2
+  EXPECT_NEAR(qp.x()[1], -0.25, 1e-14);  // -0.5 clamped to -0.25
+  EXPECT_NEAR(qp.x()[2], -0.05, 1e-14);  // inside
+  EXPECT_NEAR(qp.x()[3], 0.3, 1e-14);    // fixed
+}
+
+// min 1/2 ||x - x0||^2 s.t. a^T x <= b from outside: x = x0 - y a with y =
+// (a^T x0 - b) / ||a||^2, the multiplier.
+TEST(DualActiveSetQp, FindsTheProjectionOntoAHalfSpaceAndItsMultiplier) {
+  const Eigen::Vector3d x0(1.0, 2.0, -1.0), a(1.0, -2.0, 2.0);
+  QpInstance p = Unbounded(Eigen::Matrix3d::Identity(), -x0);
+  p.A = a.transpose();
+  p.b = Eigen::VectorXd::Constant(1, -8.0);  // a^T x0 = -5
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  ASSERT_EQ(r.status, Status::kSolved) << r.message;
+  const double y = (a.dot(x0) + 8.0) / a.squaredNorm();
+  EXPECT_NEAR(qp.multipliers()[0], y, 1e-14);
+  EXPECT_LT((qp.x() - (x0 - y * a)).lpNorm<Eigen::Infinity>(), 1e-14);
+}
+
+// x_1 >= 1 twice and x_1 + x_2 >= 1, at min 1/2 ||x||^2: all three are
+// active at x = (1, 0), the first two are the same constraint, and the
+// multipliers of the two sum to 1 while the third's is 0.
+TEST(DualActiveSetQp, SolvesWithLinearlyDependentActiveConstraints) {
+  QpInstance p =
+      Unbounded(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero());
+  p.A.resize(3, 2);
+  p.A << -1.0, 0.0, -1.0, 0.0, -1.0, -1.0;
+  p.b = Eigen::Vector3d(-1.0, -1.0, -1.0);
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  ASSERT_EQ(r.status, Status::kSolved) << r.message;
+  EXPECT_NEAR(qp.x()[0], 1.0, 1e-14);
+  EXPECT_NEAR(qp.x()[1], 0.0, 1e-14);
+  const Eigen::VectorXd& y = qp.multipliers();
+  EXPECT_NEAR(y[0] + y[1], 1.0, 1e-14);
+  EXPECT_NEAR(y[2], 0.0, 1e-14);
+}
+
+TEST(DualActiveSetQp, ReportsInconsistentConstraintsAsInfeasible) {
+  QpInstance p =
+      Unbounded(Eigen::MatrixXd::Identity(1, 1), Eigen::VectorXd::Zero(1));
+  p.A.resize(2, 1);
+  p.A << 1.0, -1.0;  // x <= -1 and x >= 1
+  p.b = Eigen::Vector2d(-1.0, -1.0);
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  EXPECT_EQ(r.status, Status::kInfeasible);
+  EXPECT_NE(std::string(r.message).find("infeasible"), std::string::npos);
+  // A row against a bound: x <= -1 with x in [0, 1].
+  QpInstance q =
+      Unbounded(Eigen::MatrixXd::Identity(1, 1), Eigen::VectorXd::Zero(1));
+  q.A = RowMajorMatrix::Constant(1, 1, 1.0);
+  q.b = Eigen::VectorXd::Constant(1, -1.0);
+  q.lo.setZero();
+  q.hi.setOnes();
+  EXPECT_EQ(Solve(&qp, q).status, Status::kInfeasible);
+}
+
+TEST(DualActiveSetQp, RefusesAnIndefiniteHessian) {
+  const QpInstance p = Unbounded(Eigen::Vector2d(1.0, -1.0).asDiagonal(),
+                                 Eigen::Vector2d::Ones());
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  EXPECT_EQ(r.status, Status::kFailed);
+  EXPECT_NE(std::string(r.message).find("positive definite"),
+            std::string::npos);
+}
+
+// Random QPs with a box and constraints that a known point satisfies, some
+// of them violated at the unconstrained minimiser: the KKT conditions hold
+// to round-off, and the interior-point QP finds the same point to its
+// tolerance, at no lower objective.
+TEST(DualActiveSetQp, MeetsTheKktConditionsAndAgreesWithTheInteriorPointQp) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const int n = 8 + static_cast<int>(seed % 5) * 4, m = 2 * n;
+    QpInstance p;
+    p.H = RandomSpd(n, seed);
+    std::srand(100 + seed);
+    p.g = 5.0 * Eigen::VectorXd::Random(n);
+    p.A = Eigen::MatrixXd::Random(m, n);
+    p.lo = Eigen::VectorXd::Constant(n, -0.5);
+    p.hi = Eigen::VectorXd::Constant(n, 0.6);
+    const Eigen::VectorXd feasible = 0.3 * Eigen::VectorXd::Random(n);
+    p.b = p.A * feasible + 0.1 * Eigen::VectorXd::Random(m).cwiseAbs();
+    DualActiveSetQp qp;
+    const DualActiveSetQp::Result r = Solve(&qp, p);
+    ASSERT_EQ(r.status, Status::kSolved) << seed << ": " << r.message;
+    EXPECT_GT(r.changes, 0) << seed;
+    ExpectKkt(p, qp.x(), qp.multipliers(), 1e-10);
+    DenseQp ipm;
+    ASSERT_TRUE(ipm.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, 1e4).ok) << seed;
+    EXPECT_LT((qp.x() - ipm.x()).lpNorm<Eigen::Infinity>(), 1e-6) << seed;
+    EXPECT_LE(
+        Objective(p, qp.x()),
+        Objective(p, ipm.x()) + 1e-12 * (1.0 + std::abs(Objective(p, ipm.x()))))
+        << seed;
+  }
+}
+
+// A QP of the sqp solver in closed loop, with a few tens of changes of the
+// active set. The interior-point QP stops strictly inside, at a higher
+// objective; the active-set solution meets the KKT conditions to round-off.
+TEST(DualActiveSetQp, SolvesAnMpcStepQpExactly) {
+  QpInstance p;
+  ASSERT_TRUE(LoadQp(
+      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r = Solve(&qp, p);
+  ASSERT_EQ(r.status, Status::kSolved) << r.message;
+  EXPECT_GT(r.changes, 20);
+  ExpectKkt(p, qp.x(), qp.multipliers(), 1e-9);
+  EXPECT_LE(qp.multipliers().maxCoeff(), p.w);  // also the elastic QP's
+  DenseQp ipm;
+  ASSERT_TRUE(ipm.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, p.w).ok);
+  const double scale = 1.0 + qp.x().lpNorm<Eigen::Infinity>();
+  EXPECT_LT((qp.x() - ipm.x()).lpNorm<Eigen::Infinity>(), 1e-4 * scale);
+  EXPECT_LE(Objective(p, qp.x()), Objective(p, ipm.x()));
+}
+
+// Once the buffers have their sizes, a solve allocates nothing.
+TEST(DualActiveSetQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
+  RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
+  QpInstance p;
+  ASSERT_TRUE(LoadQp(
+      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  DualActiveSetQp qp;
+  for (int round = 0; round < 3; ++round) {
+    p.b.array() += 0.01 * round;  // another active set
+    long allocations;
+    DualActiveSetQp::Result r;
+    {
+      testing_support::AllocationCounter counter;
+      r = Solve(&qp, p);
+      allocations = counter.count();
+    }
+    ASSERT_EQ(r.status, Status::kSolved) << r.message;
+    if (round == 0) {
+      EXPECT_GT(allocations, 0);  // sizing the buffers: the count works
+    } else {
+      EXPECT_EQ(allocations, 0) << "round " << round;
+    }
+  }
+}
+
+TEST(DualActiveSetQp, RejectsInconsistentDimensionsWithAMessage) {
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result r =
+      qp.Solve(Eigen::MatrixXd::Identity(2, 2), Eigen::VectorXd::Zero(3),
+               RowMajorMatrix(0, 3), Eigen::VectorXd(0),
+               Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(3));
+  EXPECT_EQ(r.status, Status::kFailed);
+  EXPECT_NE(std::string(r.message).find("dimensions"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace riskmpc
