@@ -212,6 +212,18 @@ def render(raw, args):
     # inactive at both horizons), with the evaluations each solve made.
     away = {(sv, k): solve(sv, k, variant="pulling_away_car/") for sv in ("ceres_al", "sqp") for k in (30, 60)}
     away_found = all(g(n) is not None and sc(n, "evaluations") is not None for n in away.values())
+    # The sqp presets with the interior-point QP alone (the QP before the
+    # dual active set): step, QP time per step and fallback stages of both.
+    def qp_study(name):
+        v, w = step.get(f"BM_ControlStep/{name}/interior_point_qp"), step.get(f"BM_ControlStep/{name}")
+        if v is None or w is None:
+            return None
+        def part(x):
+            fb = x["fallback_stages"]
+            return (f"{ms(x['median_ms'] * 1e3)} (QPs {x['linear_solver_ms']:.2f} ms per step, "
+                    f"{fb:.0f} fallback stage{'' if round(fb) == 1 else 's'})")
+        return f"`{name[len('dr-ut-mpc'):]}` {part(v)} against {part(w)} with the dual active set"
+    qp_rows = [r for r in (qp_study("dr-ut-mpc@sqp"), qp_study("dr-ut-mpc@sqp:2")) if r]
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -247,6 +259,10 @@ def render(raw, args):
     ] + [
         f"| (not a target) `sqp` against `ipopt` per step | ipopt {ms(ip)} / sqp {ms(sq)} = {ratio(ip, sq)}x | - |",
         f"| (not a target) `sqp:2` against `ipopt` per step | ipopt {ms(ip)} / sqp:2 {ms(rti)} = {ratio(ip, rti)}x | - |",
+    ] + ([
+        "| (not a target; a study, other iterates) the same with the interior-point QP alone, the QP of `sqp` "
+        "before the dual active set | " + "; ".join(qp_rows) + " | - |"
+    ] if qp_rows else []) + [
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
     ] + ([
@@ -335,8 +351,10 @@ def render(raw, args):
     # Where a solve's time goes at K = 30 and K = 60 (SolverSummary's split),
     # on the fixed instance and on the one whose car pulls away.
     split_rows = []
-    for label, infix in (("fixed", ""), ("car pulling away", "pulling_away_car/")):
-        for sv in ("ceres_al", "sqp"):
+    for label, infix, solvers in (("fixed", "", ("ceres_al", "sqp")),
+                                  ("car pulling away", "pulling_away_car/", ("ceres_al", "sqp")),
+                                  ("fixed, interior-point QP", "interior_point_qp/", ("sqp",))):
+        for sv in solvers:
             for k in (30, 60):
                 sname = solve(sv, k, variant=infix)
                 t, ev, la = g(sname), sc(sname, "evaluation_ms"), sc(sname, "linear_solver_ms")
@@ -349,7 +367,9 @@ def render(raw, args):
     if split_rows:
         lines += ["", "## Where a solve goes at K = 30 and K = 60 (M = 50)", "",
                   "The solves of the scaling table and of the study instance whose car pulls away (the risk",
-                  "constraints inactive at both horizons), split as `SolverSummary` reports them: the model",
+                  "constraints inactive at both horizons), and the fixed instance's `sqp` solves with the",
+                  "interior-point QP alone (the QP before the dual active set; other iterates), split as",
+                  "`SolverSummary` reports them: the model",
                   "evaluations, the solver's linear algebra (Ceres' linear solver, the QPs of `sqp`), and the rest.",
                   "The split is the mean over a benchmark run's solves, the solve time the median over the",
                   "repetitions, so the rest is approximate.", "",

@@ -151,6 +151,28 @@ class PullingAwayCar(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class InteriorPointQp(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, other iterates) the same with the interior-point QP")
+
+    def test_sets_each_sqp_preset_against_its_run_with_the_dual_active_set(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (
+            step("dr-ut-mpc@sqp/interior_point_qp", 8.0, fallback_stages=1.0)
+            + step("dr-ut-mpc@sqp:2/interior_point_qp", 3.0))
+        # The sqp rows of raw_run: 5 and 2 ms, QPs a quarter of the mean
+        # step, 3 fallback stages.
+        self.assertIn("`@sqp` 8.00 ms (QPs 1.60 ms per step, 1 fallback stage) against "
+                      "5.00 ms (QPs 1.00 ms per step, 3 fallback stages) with the dual active set; "
+                      "`@sqp:2` 3.00 ms (QPs 0.60 ms per step, 3 fallback stages) against "
+                      "2.00 ms (QPs 0.40 ms per step, 3 fallback stages) with the dual active set | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class Header(unittest.TestCase):
     def test_names_the_machine_and_the_command_of_the_run(self):
         page = render(raw_run())
