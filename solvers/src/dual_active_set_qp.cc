@@ -295,18 +295,28 @@ DualActiveSetQp::Result DualActiveSetQp::Check(
   y_.setZero(m);
   hx_.noalias() = H.selfadjointView<Eigen::Lower>() * x_;
   stationarity_ = hx_ + g;
-  double worst_pair = 0.0;
+  // Complementarity: every active constraint holds with equality, to the
+  // round-off of its own terms (a relative measure: u times the slack would
+  // grow with the multiplier, which the exact solution does not need).
+  const double x_scale = InfNorm(x_);
+  double worst_active = 0.0, bound_multiplier = 0.0;
   for (size_t i = 0; i < active_.size(); ++i) {
     const int c = active_[i];
     const double u = u_[static_cast<Eigen::Index>(i)];
-    worst_pair = std::max(worst_pair, u * std::abs(Slack(A, b, lo, hi, c)));
+    double size = 1.0 + x_scale;
     if (c < m) {
       y_[c] = u;
+      size = 1.0 + std::abs(b[c]) + row_norm_[c] * x_scale;
     } else if (c < m + n) {
       stationarity_[c - m] += u;
+      size += std::abs(hi[c - m]);
     } else {
       stationarity_[c - m - n] -= u;
+      size += std::abs(lo[c - m - n]);
     }
+    if (c >= m) bound_multiplier = std::max(bound_multiplier, u);
+    worst_active =
+        std::max(worst_active, std::abs(Slack(A, b, lo, hi, c)) / size);
   }
   double aty = 0.0;
   if (m > 0) {
@@ -321,11 +331,11 @@ DualActiveSetQp::Result DualActiveSetQp::Check(
     if (std::isfinite(hi[j])) primal = std::max(primal, x_[j] - hi[j]);
     if (std::isfinite(lo[j])) primal = std::max(primal, lo[j] - x_[j]);
   }
-  const double scale_g = 1.0 + InfNorm(g);
-  const double scale_x = scale_g + std::max(InfNorm(hx_), aty);
+  const double scale_x =
+      1.0 + InfNorm(g) + std::max({InfNorm(hx_), aty, bound_multiplier});
   const double scale_b = 1.0 + InfNorm(b);
-  const double error = std::max({InfNorm(stationarity_) / scale_x,
-                                 primal / scale_b, worst_pair / scale_g});
+  const double error = std::max(
+      {InfNorm(stationarity_) / scale_x, primal / scale_b, worst_active});
   if (!(error <= options_.tolerance)) {
     result.message = kInaccurate;
     return result;

@@ -45,8 +45,9 @@ class DualActiveSetQp {
     // Changes of the active set before the solve is abandoned (cycling
     // under degeneracy); per constraint, added to a floor of 10.
     int max_changes_per_constraint = 3;
-    // The result's relative KKT error (stationarity, primal feasibility,
-    // as dense_qp.h measures them) must be below this to be reported.
+    // The result's relative KKT error must be below this to be reported:
+    // stationarity and primal feasibility as dense_qp.h measures them, and
+    // each active constraint's residual relative to the size of its terms.
     double tolerance = 1e-9;
   };
   enum class Status {

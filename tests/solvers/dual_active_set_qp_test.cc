@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -32,24 +33,38 @@ double Objective(const QpInstance& p, const Eigen::VectorXd& x) {
 
 // The KKT conditions with the bound multipliers eliminated: feasible, y >=
 // 0 and complementary, and the gradient of the Lagrangian zero at a free
-// variable and pointing out of the box at one on a bound.
+// variable and pointing out of the box at one on a bound. Each to tol
+// relative to the size of its terms, so that large multipliers are judged
+// as they are computed.
 void ExpectKkt(const QpInstance& p, const Eigen::VectorXd& x,
                const Eigen::VectorXd& y, double tol) {
-  const double scale = 1.0 + p.g.lpNorm<Eigen::Infinity>();
+  const double x_size = x.lpNorm<Eigen::Infinity>();
+  const Eigen::VectorXd aty = p.A.transpose() * y;
+  const Eigen::VectorXd grad = p.H * x + p.g + aty;
+  const double scale = 1.0 + p.g.lpNorm<Eigen::Infinity>() +
+                       (p.H * x).lpNorm<Eigen::Infinity>() +
+                       (y.size() > 0 ? aty.lpNorm<Eigen::Infinity>() : 0.0);
   if (p.b.size() > 0) {
-    EXPECT_LE((p.A * x - p.b).maxCoeff(), tol);
     EXPECT_GE(y.minCoeff(), 0.0);
   }
   for (int i = 0; i < p.b.size(); ++i) {
-    EXPECT_LT(y[i] * std::abs(p.b[i] - p.A.row(i).dot(x)), tol * scale) << i;
+    const double size = 1.0 + std::abs(p.b[i]) + p.A.row(i).norm() * x_size;
+    const double slack = p.b[i] - p.A.row(i).dot(x);
+    EXPECT_GE(slack, -tol * size) << i;  // feasible
+    if (y[i] > 0.0) {
+      EXPECT_LT(std::abs(slack), tol * size) << i;
+    }
   }
-  const Eigen::VectorXd grad = p.H * x + p.g + p.A.transpose() * y;
   for (int i = 0; i < p.g.size(); ++i) {
-    EXPECT_GE(x[i], p.lo[i] - tol) << i;
-    EXPECT_LE(x[i], p.hi[i] + tol) << i;
-    if (x[i] <= p.lo[i] + tol) {
+    const double size = 1.0 + x_size;
+    EXPECT_GE(x[i], p.lo[i] - tol * size) << i;
+    EXPECT_LE(x[i], p.hi[i] + tol * size) << i;
+    const bool at_lower = x[i] <= p.lo[i] + tol * size;
+    const bool at_upper = x[i] >= p.hi[i] - tol * size;
+    if (at_lower && at_upper) continue;  // fixed: either sign
+    if (at_lower) {
       EXPECT_GE(grad[i], -tol * scale) << i;
-    } else if (x[i] >= p.hi[i] - tol) {
+    } else if (at_upper) {
       EXPECT_LE(grad[i], tol * scale) << i;
     } else {
       EXPECT_NEAR(grad[i], 0.0, tol * scale) << i;
@@ -212,6 +227,71 @@ TEST(DualActiveSetQp, SolvesAnMpcStepQpExactly) {
   const double scale = 1.0 + qp.x().lpNorm<Eigen::Infinity>();
   EXPECT_LT((qp.x() - ipm.x()).lpNorm<Eigen::Infinity>(), 1e-4 * scale);
   EXPECT_LE(Objective(p, qp.x()), Objective(p, ipm.x()));
+}
+
+// Small random QPs with what degrades an active-set method: duplicated,
+// scaled and zero rows, fixed and one-sided bounds, a Hessian with a
+// condition number up to 1e6, and constraint sets that may have no
+// solution. Every solve ends solved, meeting the KKT conditions to
+// round-off, or infeasible, which the elastic interior-point QP confirms by
+// finding no point with zero violation; none fails.
+TEST(DualActiveSetQp, SolvesOrProvesInfeasibleEveryDegenerateRandomQp) {
+  int solved = 0, infeasible = 0;
+  for (unsigned seed = 1; seed <= 300; ++seed) {
+    const int n = 2 + static_cast<int>(seed % 7);
+    const int m = static_cast<int>(seed % 9);
+    QpInstance p;
+    p.H = RandomSpd(n, seed);
+    p.H.diagonal()[0] += std::pow(10.0, static_cast<double>(seed % 7));
+    std::srand(1000 + seed);
+    p.g = 2.0 * Eigen::VectorXd::Random(n);
+    p.A = Eigen::MatrixXd::Random(m, n);
+    p.b = Eigen::VectorXd::Random(m);
+    for (int r = 1; r < m; ++r) {
+      if ((seed + r) % 4 == 0) {  // the row before, scaled
+        p.A.row(r) = 1e3 * p.A.row(r - 1);
+        p.b[r] = 1e3 * p.b[r - 1];
+      }
+      if ((seed + r) % 11 == 0) p.A.row(r).setZero();  // 0 <= b_r or not
+    }
+    p.lo = Eigen::VectorXd::Constant(n, -kInf);
+    p.hi = Eigen::VectorXd::Constant(n, kInf);
+    for (int j = 0; j < n; ++j) {
+      const double c = Eigen::VectorXd::Random(1)[0];
+      switch ((seed + j) % 4) {
+        case 0:
+          p.lo[j] = c - 0.5;
+          p.hi[j] = c + 0.5;
+          break;
+        case 1:
+          p.lo[j] = p.hi[j] = c;
+          break;  // fixed
+        case 2:
+          p.hi[j] = c;
+          break;
+        default:
+          break;  // free
+      }
+    }
+    DualActiveSetQp qp;
+    const DualActiveSetQp::Result r = Solve(&qp, p);
+    ASSERT_NE(r.status, Status::kFailed) << seed << ": " << r.message;
+    if (r.status == Status::kSolved) {
+      ++solved;
+      ASSERT_TRUE(qp.x().allFinite()) << seed;
+      ExpectKkt(p, qp.x(), qp.multipliers(), 1e-9);
+      continue;
+    }
+    // An elastic weight far above any multiplier a solution of these
+    // would need: a feasible instance would have zero slacks.
+    ++infeasible;
+    DenseQp elastic;
+    ASSERT_TRUE(elastic.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, 1e6).ok) << seed;
+    EXPECT_GT(elastic.slacks().lpNorm<Eigen::Infinity>(), 1e-6) << seed;
+  }
+  // Both outcomes are exercised.
+  EXPECT_GT(solved, 50);
+  EXPECT_GT(infeasible, 50);
 }
 
 // Once the buffers have their sizes, a solve allocates nothing.
