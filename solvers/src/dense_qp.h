@@ -12,7 +12,9 @@
 // attainable (exact penalty). Each iteration eliminates the slacks and the
 // bound duals and factors one n x n matrix H + A^T S A + W_box, so the cost
 // is that of the x-space problem; n and m are those of a receding-horizon
-// MPC (tens to a few hundred).
+// MPC (tens to a few hundred). The sqp solver uses it where the dual
+// active-set QP (dual_active_set_qp.h) does not apply, and alone with
+// sqp_qp_solver = "interior_point".
 //
 //   internal::DenseQp qp;
 //   internal::DenseQp::Result r = qp.Solve(H, g, A, b, lo, hi, 1e4);
