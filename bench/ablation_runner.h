@@ -52,7 +52,7 @@ struct AblationOptions {
   CeresSettings ceres;
   // sqp's QP solver: "dual_active_set" (the presets') or "interior_point"
   // (--sqp_qp_solver, a study; the QP of the versions before).
-  std::string sqp_qp_solver = "dual_active_set";
+  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -120,8 +120,8 @@ struct RunSettings {
   bool stop_on_collision = false;
   double min_lengthscale = 0.0;  // AblationOptions::min_lengthscale
   CeresSettings ceres;           // AblationOptions::ceres
-  std::string sqp_qp_solver = "dual_active_set";  // AblationOptions::...
-  std::string trajectories;                       // directory, or empty
+  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
+  std::string trajectories;  // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -188,9 +188,9 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;                   // of the learned GPs; 0: none
-  CeresSettings ceres;                            // AblationOptions::ceres
-  std::string sqp_qp_solver = "dual_active_set";  // AblationOptions::...
+  double min_lengthscale = 0.0;  // of the learned GPs; 0: none
+  CeresSettings ceres;           // AblationOptions::ceres
+  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

@@ -360,10 +360,6 @@ void BM_ReferenceProjection(benchmark::State& state) {
 BENCHMARK(BM_ReferenceProjection)->Unit(benchmark::kMicrosecond);
 
 // The presets' Ceres settings with one of them changed, for a study.
-// sqp's QP solver: the presets', and the interior-point QP alone (a study).
-const char kPresetQp[] = "dual_active_set";
-const char kInteriorPointQp[] = "interior_point";
-
 CeresSettings WithCeres(std::string CeresSettings::*field,
                         const std::string& value) {
   CeresSettings ceres;
@@ -372,6 +368,9 @@ CeresSettings WithCeres(std::string CeresSettings::*field,
 }
 
 void RegisterAll() {
+  // sqp's QP solver: the presets', and the interior-point QP alone (a study).
+  const std::string preset_qp = NlpSolverOptions().sqp_qp_solver;
+  const std::string interior_point_qp = "interior_point";
   const std::vector<std::vector<int64_t>> sizes = {
       {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
   for (const std::string& p : PropagatorNames()) {
@@ -385,7 +384,7 @@ void RegisterAll() {
       for (const std::string& s : NlpSolverNames()) {
         auto* b = benchmark::RegisterBenchmark(
             ("BM_Solve/" + p + "/" + r + "/" + s).c_str(), BM_Solve, p, r, s,
-            CeresSettings(), kPresetQp, kSlowCar);
+            CeresSettings(), preset_qp, kSlowCar);
         b->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
         // The full size grid for the paper's propagator, K = 30, M = 50 for
         // the other combinations.
@@ -403,7 +402,7 @@ void RegisterAll() {
       WithCeres(&CeresSettings::linear_solver, "dense_normal_cholesky");
   auto* cholesky = benchmark::RegisterBenchmark(
       "BM_Solve/ut/dr_cvar_bound/ceres_al/dense_normal_cholesky", BM_Solve,
-      "ut", "dr_cvar_bound", "ceres_al", normal_equations, kPresetQp, kSlowCar);
+      "ut", "dr_cvar_bound", "ceres_al", normal_equations, preset_qp, kSlowCar);
   cholesky->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
   for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}, {30, 200}}) {
     cholesky->Args(sz);
@@ -415,7 +414,7 @@ void RegisterAll() {
     auto* away = benchmark::RegisterBenchmark(
         ("BM_Solve/ut/dr_cvar_bound/" + std::string(s) + "/pulling_away_car")
             .c_str(),
-        BM_Solve, "ut", "dr_cvar_bound", s, CeresSettings(), kPresetQp,
+        BM_Solve, "ut", "dr_cvar_bound", s, CeresSettings(), preset_qp,
         kPullingAwayCar);
     away->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
     for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
@@ -426,7 +425,7 @@ void RegisterAll() {
   // before the dual active set (other iterates).
   auto* interior = benchmark::RegisterBenchmark(
       "BM_Solve/ut/dr_cvar_bound/sqp/interior_point_qp", BM_Solve, "ut",
-      "dr_cvar_bound", "sqp", CeresSettings(), kInteriorPointQp, kSlowCar);
+      "dr_cvar_bound", "sqp", CeresSettings(), interior_point_qp, kSlowCar);
   interior->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
   for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
     interior->Args(sz);
@@ -440,14 +439,14 @@ void RegisterAll() {
   steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m, CeresSettings(), kPresetQp)
+                                 BM_ControlStep, m, CeresSettings(), preset_qp)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
   for (const std::string m : {"dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
     benchmark::RegisterBenchmark(
         ("BM_ControlStep/" + m + "/interior_point_qp").c_str(), BM_ControlStep,
-        m, CeresSettings(), kInteriorPointQp)
+        m, CeresSettings(), interior_point_qp)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
@@ -467,7 +466,7 @@ void RegisterAll() {
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          ceres, kPresetQp)
+          ceres, preset_qp)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "qp_util.h"
+
 namespace riskmpc {
 namespace internal {
 namespace {
@@ -21,10 +23,6 @@ constexpr char kNotPositiveDefiniteBest[] =
 constexpr char kIterationCap[] = "dense QP: iteration cap reached";
 constexpr char kIterationCapBest[] =
     "dense QP: iteration cap reached, best iterate accepted";
-
-double InfNorm(const Eigen::VectorXd& v) {
-  return v.size() > 0 ? v.lpNorm<Eigen::Infinity>() : 0.0;
-}
 
 // Largest alpha in (0, 1] keeping v + alpha dv > 0.
 void ShrinkToBoundary(const Eigen::VectorXd& v, const Eigen::VectorXd& dv,
@@ -102,15 +100,7 @@ DenseQp::Result DenseQp::Solve(
 
   // Row order and groups for the update of A^T S A (see the header).
   std::vector<int>& prefix = prefix_;
-  prefix.assign(m, 0);
-  for (int r = 0; r < m; ++r) {
-    for (int c = n - 1; c >= 0; --c) {
-      if (A(r, c) != 0.0) {
-        prefix[r] = c + 1;
-        break;
-      }
-    }
-  }
+  NonzeroPrefixLengths(A, &prefix);
   // Rows by prefix length, ties in row order: a counting sort (prefixes
   // are 0..n), the order of a stable sort without its temporary buffer.
   prefix_start_.assign(n + 2, 0);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "qp_util.h"
+
 namespace riskmpc {
 namespace internal {
 namespace {
@@ -26,10 +28,6 @@ constexpr char kChangeCap[] =
 constexpr char kInaccurate[] =
     "dual active-set QP: the result misses the KKT tolerance";
 constexpr char kNonFinite[] = "dual active-set QP: non-finite iterate";
-
-double InfNorm(const Eigen::VectorXd& v) {
-  return v.size() > 0 ? v.lpNorm<Eigen::Infinity>() : 0.0;
-}
 
 // Rotates columns (or rows) a and b of a matrix by (c, s): a' = c a + s b,
 // b' = -s a + c b.
@@ -170,16 +168,10 @@ DualActiveSetQp::Result DualActiveSetQp::Solve(const Eigen::MatrixXd& H,
   const int num_constraints = m + 2 * n;
   is_active_.assign(num_constraints, 0);
   row_norm_.resize(m);
-  prefix_.assign(m, 0);
+  NonzeroPrefixLengths(A, &prefix_);
   for (int c = 0; c < m; ++c) {
     const double norm = A.row(c).norm();
     row_norm_[c] = norm > 0.0 ? norm : 1.0;
-    for (int k = n - 1; k >= 0; --k) {
-      if (A(c, k) != 0.0) {
-        prefix_[c] = k + 1;
-        break;
-      }
-    }
   }
   const int max_changes =
       10 + options_.max_changes_per_constraint * num_constraints;

@@ -23,6 +23,7 @@
 #include "dense_qp.h"
 #include "dual_active_set_qp.h"
 #include "nlp_evaluator.h"
+#include "qp_util.h"
 
 namespace riskmpc {
 namespace internal {
@@ -169,7 +170,7 @@ class SqpSolver final : public NlpSolver {
       const Eigen::VectorXd y = *qp_result.y;
 
       // Converged: feasible, and the QP step or the KKT residual vanishes.
-      const double step = d.size() > 0 ? d.lpNorm<Eigen::Infinity>() : 0.0;
+      const double step = InfNorm(d);
       if (violation <= tol && (step <= options_.sqp_step_tolerance ||
                                (Complementarity(c, y) <= tol &&
                                 RelativeStationarity(*p, y, evaluator->lower(),

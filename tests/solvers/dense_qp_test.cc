@@ -17,12 +17,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Eigen::MatrixXd RandomSpd(int n, unsigned seed) {
-  std::srand(seed);
-  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, n);
-  return B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
-}
-
 TEST(DenseQp, SolvesAnUnconstrainedQpInClosedForm) {
   const Eigen::MatrixXd H = RandomSpd(6, 1);
   const Eigen::VectorXd g = Eigen::VectorXd::LinSpaced(6, -1.0, 2.0);

@@ -21,12 +21,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 using Status = DualActiveSetQp::Status;
 
-Eigen::MatrixXd RandomSpd(int n, unsigned seed) {
-  std::srand(seed);
-  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, n);
-  return B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
-}
-
 double Objective(const QpInstance& p, const Eigen::VectorXd& x) {
   return 0.5 * x.dot(p.H * x) + p.g.dot(x);
 }

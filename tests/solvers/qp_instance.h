@@ -1,11 +1,13 @@
-// A QP of the sqp solver as the test data stores it (tests/data/sqp_*.txt):
-// a line "n m w", then one entry per line, "H i j v" (lower triangle), "A i
-// j v", "g i v", "b i v" and "box i lo hi"; lines starting with # are
-// comments.
+// What the tests of the sqp solver's two QPs share: a QP as the test data
+// stores it (tests/data/sqp_*.txt: a line "n m w", then one entry per line,
+// "H i j v" (lower triangle), "A i j v", "g i v", "b i v" and "box i lo
+// hi"; lines starting with # are comments), and random positive definite
+// Hessians.
 #ifndef RISKMPC_TESTS_SOLVERS_QP_INSTANCE_H_
 #define RISKMPC_TESTS_SOLVERS_QP_INSTANCE_H_
 
 #include <Eigen/Core>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -21,6 +23,13 @@ struct QpInstance {
   RowMajorMatrix A;
   double w = 0.0;  // the elastic weight
 };
+
+// B B^T + 0.1 I with B uniform in [-1, 1]^(n x n), from std::srand(seed).
+inline Eigen::MatrixXd RandomSpd(int n, unsigned seed) {
+  std::srand(seed);
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, n);
+  return B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+}
 
 inline bool LoadQp(const std::string& path, QpInstance* qp) {
   std::ifstream in(path);

@@ -60,7 +60,7 @@ struct MethodSpec {
   // sqp's QP solver (NlpSolverOptions::sqp_qp_solver): the presets'
   // "dual_active_set", or "interior_point" for a study (ablation
   // --sqp_qp_solver).
-  std::string sqp_qp_solver = "dual_active_set";
+  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
