@@ -623,9 +623,11 @@ prints per-method statistics in the style of the paper's Table I.
   --ceres_linear_solver=dense_qr|dense_normal_cholesky
                              how Ceres solves for the trust-region step
                              (default dense_qr, the presets'; a study)
-  --sqp_qp_solver=dual_active_set|interior_point
+  --sqp_qp_solver=dual_active_set|dual_active_set_cold|interior_point
                              sqp's QP solver (default dual_active_set, the
-                             presets'; interior_point alone: a study)
+                             presets', each QP warm-started from the one
+                             before; dual_active_set_cold, every QP from
+                             scratch, and interior_point alone: studies)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl

@@ -50,8 +50,9 @@ struct AblationOptions {
   // the presets' (--no_ceres_line_search, --ceres_line_search_interpolation,
   // --ceres_trust_region, --ceres_linear_solver change it for a study).
   CeresSettings ceres;
-  // sqp's QP solver: "dual_active_set" (the presets') or "interior_point"
-  // (--sqp_qp_solver, a study; the QP of the versions before).
+  // sqp's QP solver: "dual_active_set" (the presets'), or for a study
+  // (--sqp_qp_solver) "dual_active_set_cold" (no warm start) or
+  // "interior_point" (the QP of the versions before the dual active set).
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output

@@ -368,9 +368,11 @@ CeresSettings WithCeres(std::string CeresSettings::*field,
 }
 
 void RegisterAll() {
-  // sqp's QP solver: the presets', and the interior-point QP alone (a study).
+  // sqp's QP solver: the presets', and for studies the interior-point QP
+  // alone and the dual active set without its warm start.
   const std::string preset_qp = NlpSolverOptions().sqp_qp_solver;
   const std::string interior_point_qp = "interior_point";
+  const std::string cold_qp = "dual_active_set_cold";
   const std::vector<std::vector<int64_t>> sizes = {
       {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
   for (const std::string& p : PropagatorNames()) {
@@ -421,14 +423,20 @@ void RegisterAll() {
       away->Args(sz);
     }
   }
-  // A study: sqp with the interior-point QP alone, the QP of the versions
-  // before the dual active set (other iterates).
-  auto* interior = benchmark::RegisterBenchmark(
-      "BM_Solve/ut/dr_cvar_bound/sqp/interior_point_qp", BM_Solve, "ut",
-      "dr_cvar_bound", "sqp", CeresSettings(), interior_point_qp, kSlowCar);
-  interior->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
-  for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
-    interior->Args(sz);
+  // Studies: sqp with the interior-point QP alone, the QP of the versions
+  // before the dual active set (other iterates), and with the dual active
+  // set started cold at every QP (the same iterates up to round-off).
+  for (const auto& [suffix, qp_solver] :
+       {std::pair<std::string, std::string>{"interior_point_qp",
+                                            interior_point_qp},
+        {"cold_qp", cold_qp}}) {
+    auto* study = benchmark::RegisterBenchmark(
+        ("BM_Solve/ut/dr_cvar_bound/sqp/" + suffix).c_str(), BM_Solve, "ut",
+        "dr_cvar_bound", "sqp", CeresSettings(), qp_solver, kSlowCar);
+    study->ArgNames({"K", "M"})->Unit(benchmark::kMicrosecond);
+    for (const auto& sz : {std::vector<int64_t>{30, 50}, {60, 50}}) {
+      study->Args(sz);
+    }
   }
   std::vector<std::string> steps = {"vanilla-mpc", "mean-mpc", "cvar-mpc",
                                     "dr-ut-mpc"};
@@ -444,11 +452,16 @@ void RegisterAll() {
         ->Iterations(1);
   }
   for (const std::string m : {"dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
-    benchmark::RegisterBenchmark(
-        ("BM_ControlStep/" + m + "/interior_point_qp").c_str(), BM_ControlStep,
-        m, CeresSettings(), interior_point_qp)
-        ->Unit(benchmark::kMillisecond)
-        ->Iterations(1);
+    for (const auto& [suffix, qp_solver] :
+         {std::pair<std::string, std::string>{"interior_point_qp",
+                                              interior_point_qp},
+          {"cold_qp", cold_qp}}) {
+      benchmark::RegisterBenchmark(
+          ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
+          CeresSettings(), qp_solver)
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
   }
   // Studies, not the presets (other iterates): Ceres' line search
   // backtracking on values alone, so that a rejected candidate costs no

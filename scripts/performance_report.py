@@ -213,17 +213,21 @@ def render(raw, args):
     away = {(sv, k): solve(sv, k, variant="pulling_away_car/") for sv in ("ceres_al", "sqp") for k in (30, 60)}
     away_found = all(g(n) is not None and sc(n, "evaluations") is not None for n in away.values())
     # The sqp presets with the interior-point QP alone (the QP before the
-    # dual active set): step, QP time per step and fallback stages of both.
-    def qp_study(name):
-        v, w = step.get(f"BM_ControlStep/{name}/interior_point_qp"), step.get(f"BM_ControlStep/{name}")
+    # dual active set) and with the dual active set started cold: step, QP
+    # time per step and fallback stages of each against the presets'.
+    def qp_study(name, suffix):
+        v, w = step.get(f"BM_ControlStep/{name}/{suffix}"), step.get(f"BM_ControlStep/{name}")
         if v is None or w is None:
             return None
         def part(x):
             fb = x["fallback_stages"]
             return (f"{ms(x['median_ms'] * 1e3)} (QPs {x['linear_solver_ms']:.2f} ms per step, "
                     f"{fb:.0f} fallback stage{'' if round(fb) == 1 else 's'})")
-        return f"`{name[len('dr-ut-mpc'):]}` {part(v)} against {part(w)} with the dual active set"
-    qp_rows = [r for r in (qp_study("dr-ut-mpc@sqp"), qp_study("dr-ut-mpc@sqp:2")) if r]
+        return f"`{name[len('dr-ut-mpc'):]}` {part(v)} against {part(w)} with the presets' warm-started dual active set"
+    qp_rows = [r for r in (qp_study("dr-ut-mpc@sqp", "interior_point_qp"),
+                           qp_study("dr-ut-mpc@sqp:2", "interior_point_qp")) if r]
+    cold_rows = [r for r in (qp_study("dr-ut-mpc@sqp", "cold_qp"),
+                             qp_study("dr-ut-mpc@sqp:2", "cold_qp")) if r]
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -262,7 +266,10 @@ def render(raw, args):
     ] + ([
         "| (not a target; a study, other iterates) the same with the interior-point QP alone, the QP of `sqp` "
         "before the dual active set | " + "; ".join(qp_rows) + " | - |"
-    ] if qp_rows else []) + [
+    ] if qp_rows else []) + ([
+        "| (not a target; a study, the same iterates up to round-off) the same with the dual active set started "
+        "cold at every QP, the QP of `sqp` before its warm start | " + "; ".join(cold_rows) + " | - |"
+    ] if cold_rows else []) + [
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
     ] + ([
@@ -353,7 +360,8 @@ def render(raw, args):
     split_rows = []
     for label, infix, solvers in (("fixed", "", ("ceres_al", "sqp")),
                                   ("car pulling away", "pulling_away_car/", ("ceres_al", "sqp")),
-                                  ("fixed, interior-point QP", "interior_point_qp/", ("sqp",))):
+                                  ("fixed, interior-point QP", "interior_point_qp/", ("sqp",)),
+                                  ("fixed, dual active set started cold", "cold_qp/", ("sqp",))):
         for sv in solvers:
             for k in (30, 60):
                 sname = solve(sv, k, variant=infix)
@@ -368,7 +376,8 @@ def render(raw, args):
         lines += ["", "## Where a solve goes at K = 30 and K = 60 (M = 50)", "",
                   "The solves of the scaling table and of the study instance whose car pulls away (the risk",
                   "constraints inactive at both horizons), and the fixed instance's `sqp` solves with the",
-                  "interior-point QP alone (the QP before the dual active set; other iterates), split as",
+                  "interior-point QP alone (the QP before the dual active set; other iterates) and with the",
+                  "dual active set started cold at every QP (before its warm start), split as",
                   "`SolverSummary` reports them: the model",
                   "evaluations, the solver's linear algebra (Ceres' linear solver, the QPs of `sqp`), and the rest.",
                   "The split is the mean over a benchmark run's solves, the solve time the median over the",

@@ -131,12 +131,10 @@ void DualActiveSetQp::DropFromActiveSet(int position) {
   }
 }
 
-DualActiveSetQp::Result DualActiveSetQp::Solve(const Eigen::MatrixXd& H,
-                                               const Eigen::VectorXd& g,
-                                               const RowMajorMatrix& A,
-                                               const Eigen::VectorXd& b,
-                                               const Eigen::VectorXd& lo,
-                                               const Eigen::VectorXd& hi) {
+DualActiveSetQp::Result DualActiveSetQp::Solve(
+    const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const RowMajorMatrix& A,
+    const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
+    const Eigen::VectorXd& hi, const std::vector<int>& first) {
   Result result;
   const int n = static_cast<int>(g.size());
   const int m = static_cast<int>(b.size());
@@ -167,6 +165,12 @@ DualActiveSetQp::Result DualActiveSetQp::Solve(const Eigen::MatrixXd& H,
   active_.clear();
   const int num_constraints = m + 2 * n;
   is_active_.assign(num_constraints, 0);
+  // Copied into flags before anything else changes: `first` may be a copy
+  // of an earlier active_set().
+  is_first_.assign(num_constraints, 0);
+  for (int c : first) {
+    if (c >= 0 && c < num_constraints) is_first_[c] = 1;
+  }
   row_norm_.resize(m);
   NonzeroPrefixLengths(A, &prefix_);
   for (int c = 0; c < m; ++c) {
@@ -177,7 +181,8 @@ DualActiveSetQp::Result DualActiveSetQp::Solve(const Eigen::MatrixXd& H,
       10 + options_.max_changes_per_constraint * num_constraints;
 
   while (true) {
-    // The most violated constraint, each measured by its distance.
+    // The most violated constraint, each measured by its distance; among
+    // those of `first` while any of them is violated.
     if (!x_.allFinite()) {
       result.message = kNonFinite;
       return result;
@@ -185,36 +190,40 @@ DualActiveSetQp::Result DualActiveSetQp::Solve(const Eigen::MatrixXd& H,
     const double x_scale = InfNorm(x_);
     slack_.resize(m);
     for (int c = 0; c < m; ++c) slack_[c] = Slack(A, b, lo, hi, c);
-    int p = -1;
-    double worst = 0.0;
+    int p = -1, p_first = -1;
+    double worst = 0.0, worst_first = 0.0;
+    auto consider = [&](int c, double distance) {
+      if (distance < worst) {
+        worst = distance;
+        p = c;
+      }
+      if (is_first_[c] && distance < worst_first) {
+        worst_first = distance;
+        p_first = c;
+      }
+    };
     for (int c = 0; c < m; ++c) {
       if (is_active_[c]) continue;
       const double s = slack_[c];
       if (!(s < -kViolation * (1.0 + std::abs(b[c]) + row_norm_[c] * x_scale)))
         continue;
-      if (s / row_norm_[c] < worst) {
-        worst = s / row_norm_[c];
-        p = c;
-      }
+      consider(c, s / row_norm_[c]);
     }
     for (int j = 0; j < n; ++j) {
       if (std::isfinite(hi[j]) && !is_active_[m + j]) {
         const double s = hi[j] - x_[j];
-        if (s < -kViolation * (1.0 + std::abs(hi[j]) + std::abs(x_[j])) &&
-            s < worst) {
-          worst = s;
-          p = m + j;
+        if (s < -kViolation * (1.0 + std::abs(hi[j]) + std::abs(x_[j]))) {
+          consider(m + j, s);
         }
       }
       if (std::isfinite(lo[j]) && !is_active_[m + n + j]) {
         const double s = x_[j] - lo[j];
-        if (s < -kViolation * (1.0 + std::abs(lo[j]) + std::abs(x_[j])) &&
-            s < worst) {
-          worst = s;
-          p = m + n + j;
+        if (s < -kViolation * (1.0 + std::abs(lo[j]) + std::abs(x_[j]))) {
+          consider(m + n + j, s);
         }
       }
     }
+    if (p_first >= 0) p = p_first;
     if (p < 0) return Check(H, g, A, b, lo, hi, result);
 
     // Move towards meeting p, dropping the active constraints whose

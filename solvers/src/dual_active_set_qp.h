@@ -14,7 +14,9 @@
 // to drop); the interior-point QP (dense_qp.h) factors an n x n
 // matrix in each of its 10 to 20 iterations. An MPC step's QP, whose
 // optimum has a few tens of active constraints, is several times faster
-// this way.
+// this way. A guess of the active set (the previous QP's) makes it
+// faster still: its constraints are added first, which saves the additions
+// and drops of a cold start and leads to the same optimum.
 //
 // There are no elastic slacks: the sqp solver uses the interior-point QP
 // when this one reports the QP infeasible, when a multiplier exceeds the
@@ -27,6 +29,8 @@
 //   if (r.status == internal::DualActiveSetQp::Status::kSolved) {
 //     /* qp.x(), qp.multipliers() (>= 0, of A x <= b) */
 //   }
+//   std::vector<int> guess = qp.active_set();
+//   r = qp.Solve(H, g, A, b2, lo, hi, guess);  // a nearby QP, warm-started
 #ifndef RISKMPC_SOLVERS_SRC_DUAL_ACTIVE_SET_QP_H_
 #define RISKMPC_SOLVERS_SRC_DUAL_ACTIVE_SET_QP_H_
 
@@ -67,13 +71,25 @@ class DualActiveSetQp {
   // H symmetric positive definite (only its lower triangle is read); lo <=
   // hi componentwise, entries may be -+infinity. The buffers keep their
   // capacity between calls.
+  //
+  // `first`: constraints to add before any other while they are violated,
+  // in the numbering of active_set() (a warm start: the active set of a
+  // similar QP, such as the previous SQP iteration's). The method may add
+  // any violated constraint next and still ends at the optimum, so the
+  // guess changes the path and the round-off, not the solution; a good one
+  // saves the additions that a cold start makes and drops again. Indices
+  // out of range are ignored.
   Result Solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g,
                const RowMajorMatrix& A, const Eigen::VectorXd& b,
-               const Eigen::VectorXd& lo, const Eigen::VectorXd& hi);
+               const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+               const std::vector<int>& first = {});
 
   const Eigen::VectorXd& x() const { return x_; }
   // Of A x <= b; zero for the inactive rows.
   const Eigen::VectorXd& multipliers() const { return y_; }
+  // The constraints active at the end of the last solve: c < m a row of A,
+  // m + j the upper bound of x_j, m + n + j its lower bound.
+  const std::vector<int>& active_set() const { return active_; }
 
  private:
   // Constraint c in the method's form n_c^T x >= b0_c: the rows of A
@@ -99,6 +115,7 @@ class DualActiveSetQp {
   Eigen::MatrixXd j_, r_;
   std::vector<int> active_;      // constraint of each column of R
   std::vector<char> is_active_;  // per constraint
+  std::vector<char> is_first_;   // per constraint: in Solve's `first`
   // Per row of A, the length of its nonzero prefix: a receding-horizon
   // constraint on stage k involves only the first k controls.
   std::vector<int> prefix_;

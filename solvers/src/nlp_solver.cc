@@ -127,9 +127,12 @@ bool NlpSolverOptions::IsValid(std::string* error) const {
     return fail("sqp_regularization must be finite and >= 0, got " +
                 number(sqp_regularization));
   }
-  if (sqp_qp_solver != "dual_active_set" && sqp_qp_solver != "interior_point") {
+  if (sqp_qp_solver != "dual_active_set" &&
+      sqp_qp_solver != "dual_active_set_cold" &&
+      sqp_qp_solver != "interior_point") {
     return fail(
-        "sqp_qp_solver must be dual_active_set or interior_point, got '" +
+        "sqp_qp_solver must be dual_active_set, dual_active_set_cold or "
+        "interior_point, got '" +
         sqp_qp_solver + "'");
   }
   if (sqp_max_qp_iterations < 1) {

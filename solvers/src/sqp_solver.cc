@@ -4,20 +4,21 @@
 //
 //   min_d 1/2 ||r + J d||^2   s.t.  c + C d <= s,  s >= 0,  z + d in the box,
 //
-// (by default with the dual active-set QP of dual_active_set_qp.h, and the
-// l1-elastic QP of dense_qp.h, always feasible, where that one does not
-// apply) and takes the step that
-// decreases the exact l1 merit 1/2||r||^2 + nu sum max(0, c_i) (Armijo
-// backtracking, nu above the QP multipliers). One evaluation with Jacobians
-// per iteration is what makes it cheap: the augmented Lagrangian spends many
-// more on inner trust-region iterations. With max_iterations = 1 or 2 and a
-// shifted warm start it is a real-time iteration.
+// (by default with the dual active-set QP of dual_active_set_qp.h, each QP
+// warm-started from the active set of the one before, and the l1-elastic
+// QP of dense_qp.h, always feasible, where that one does not apply) and
+// takes the step that decreases the exact l1 merit 1/2||r||^2 + nu sum
+// max(0, c_i) (Armijo backtracking, nu above the QP multipliers). One
+// evaluation with Jacobians per iteration is what makes it cheap: the augmented
+// Lagrangian spends many more on inner trust-region iterations. With
+// max_iterations = 1 or 2 and a shifted warm start it is a real-time iteration.
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "builtin_nlp_solvers.h"
 #include "dense_qp.h"
@@ -78,7 +79,12 @@ class SqpSolver final : public NlpSolver {
     qp_options.max_iterations = options_.sqp_max_qp_iterations;
     DenseQp qp(qp_options);
     DualActiveSetQp active_set_qp;
-    const bool active_set = options_.sqp_qp_solver == "dual_active_set";
+    const bool active_set = options_.sqp_qp_solver != "interior_point";
+    const bool warm_qp = options_.sqp_qp_solver == "dual_active_set";
+    // The constraints the next dual active-set QP tries first: those of the
+    // QP it solved last (the second-order correction's QP differs from its
+    // iteration's only in b, the next iteration's little from this one's).
+    std::vector<int> warm_active;
     Eigen::MatrixXd H(n, n);
     Eigen::VectorXd gradient, trial(n), lo(n), hi(n);
     RowMajorMatrix C;
@@ -102,11 +108,12 @@ class SqpSolver final : public NlpSolver {
         // Its solution is the elastic QP's when every multiplier is below
         // the elastic weight (the slacks are then zero).
         const DualActiveSetQp::Result r =
-            active_set_qp.Solve(H, gradient, C, b, lo, hi);
+            active_set_qp.Solve(H, gradient, C, b, lo, hi, warm_active);
         const Eigen::VectorXd& y = active_set_qp.multipliers();
         if (r.status == DualActiveSetQp::Status::kSolved &&
             (y.size() == 0 || y.maxCoeff() <= elastic)) {
           step = {true, r.message, &active_set_qp.x(), &y};
+          if (warm_qp) warm_active = active_set_qp.active_set();
         }
       }
       if (!step.ok) {
@@ -117,6 +124,20 @@ class SqpSolver final : public NlpSolver {
       return step;
     };
 
+    if (warm_qp) {
+      // The first QP's guess: the constraints with positive warm-start
+      // multipliers (the previous control step's, in the same numbering)
+      // and the bounds the warm start sits on. A cold start adds and drops
+      // about twice as many constraints on an MPC step's first QP.
+      const int m = static_cast<int>(lambda->size());
+      for (int c = 0; c < m; ++c) {
+        if ((*lambda)[c] > 0.0) warm_active.push_back(c);
+      }
+      for (int j = 0; j < n; ++j) {
+        if (z[j] >= evaluator->upper()[j]) warm_active.push_back(m + j);
+        if (z[j] <= evaluator->lower()[j]) warm_active.push_back(m + n + j);
+      }
+    }
     const NlpEvaluator::Point* p = evaluator->Evaluate(z_ptr, true);
     if (p == nullptr) {
       FinishFailed(evaluator, "the starting point cannot be evaluated", z_ptr,

@@ -180,6 +180,18 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.sqp_qp_solver, "interior_point");
 }
 
+TEST(ParseAblationFlags, AcceptsEveryQpSolverOfSqp) {
+  for (const char* qp :
+       {"dual_active_set", "dual_active_set_cold", "interior_point"}) {
+    AblationOptions o;
+    std::string error;
+    ASSERT_TRUE(
+        ParseAblationFlags({std::string("--sqp_qp_solver=") + qp}, &o, &error))
+        << qp << ": " << error;
+    EXPECT_EQ(o.sqp_qp_solver, qp);
+  }
+}
+
 TEST(ParseAblationFlags, MergeTakesEveryFollowingFile) {
   AblationOptions o;
   std::string error;

@@ -163,9 +163,31 @@ class InteriorPointQp(unittest.TestCase):
         # The sqp rows of raw_run: 5 and 2 ms, QPs a quarter of the mean
         # step, 3 fallback stages.
         self.assertIn("`@sqp` 8.00 ms (QPs 1.60 ms per step, 1 fallback stage) against "
-                      "5.00 ms (QPs 1.00 ms per step, 3 fallback stages) with the dual active set; "
+                      "5.00 ms (QPs 1.00 ms per step, 3 fallback stages) with the presets' warm-started dual active set; "
                       "`@sqp:2` 3.00 ms (QPs 0.60 ms per step, 3 fallback stages) against "
-                      "2.00 ms (QPs 0.40 ms per step, 3 fallback stages) with the dual active set | - |",
+                      "2.00 ms (QPs 0.40 ms per step, 3 fallback stages) with the presets' warm-started dual active set | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
+class ColdDualActiveSet(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, the same iterates up to round-off) the same with the dual "
+                   "active set started cold")
+
+    def test_sets_each_sqp_preset_against_its_cold_started_run(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (
+            step("dr-ut-mpc@sqp/cold_qp", 6.0)
+            + step("dr-ut-mpc@sqp:2/cold_qp", 2.5, fallback_stages=1.0))
+        self.assertIn("`@sqp` 6.00 ms (QPs 1.20 ms per step, 3 fallback stages) against "
+                      "5.00 ms (QPs 1.00 ms per step, 3 fallback stages) with the presets' warm-started "
+                      "dual active set; `@sqp:2` 2.50 ms (QPs 0.50 ms per step, 1 fallback stage) against "
+                      "2.00 ms (QPs 0.40 ms per step, 3 fallback stages) with the presets' warm-started "
+                      "dual active set | - |",
                       self.study(render(raw)))
 
     def test_is_left_out_without_its_benchmarks(self):

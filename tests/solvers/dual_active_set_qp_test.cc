@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "allocation_counter.h"
 #include "dense_qp.h"
@@ -288,6 +289,91 @@ TEST(DualActiveSetQp, SolvesOrProvesInfeasibleEveryDegenerateRandomQp) {
   EXPECT_GT(infeasible, 50);
 }
 
+// The warm start of the sqp solver: the active set of one MPC QP as the
+// guess for a nearby one (b moved as a step of the receding horizon moves
+// it) reaches the cold start's optimum with fewer changes; the exact
+// active set as the guess for the same QP, with at most one change per
+// active constraint.
+TEST(DualActiveSetQp, WarmStartedFromANearbyQpReachesTheSameOptimumSooner) {
+  QpInstance p;
+  ASSERT_TRUE(LoadQp(
+      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  DualActiveSetQp qp;
+  const DualActiveSetQp::Result first = Solve(&qp, p);
+  ASSERT_EQ(first.status, Status::kSolved) << first.message;
+  const std::vector<int> guess = qp.active_set();
+  ASSERT_GT(guess.size(), 10u);
+
+  const DualActiveSetQp::Result same =
+      qp.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, guess);
+  ASSERT_EQ(same.status, Status::kSolved) << same.message;
+  EXPECT_LE(same.changes, static_cast<int>(guess.size()));
+  EXPECT_LT(same.changes, first.changes);
+
+  QpInstance nearby = p;
+  std::srand(7);
+  nearby.b += 0.05 * (1.0 + nearby.b.array().abs())
+                         .matrix()
+                         .cwiseProduct(Eigen::VectorXd::Random(p.b.size()));
+  DualActiveSetQp cold;
+  const DualActiveSetQp::Result c = Solve(&cold, nearby);
+  ASSERT_EQ(c.status, Status::kSolved) << c.message;
+  const DualActiveSetQp::Result w = qp.Solve(
+      nearby.H, nearby.g, nearby.A, nearby.b, nearby.lo, nearby.hi, guess);
+  ASSERT_EQ(w.status, Status::kSolved) << w.message;
+  ExpectKkt(nearby, qp.x(), qp.multipliers(), 1e-9);
+  const double scale = 1.0 + cold.x().lpNorm<Eigen::Infinity>();
+  EXPECT_LT((qp.x() - cold.x()).lpNorm<Eigen::Infinity>(), 1e-9 * scale);
+  EXPECT_LT(w.changes, c.changes);
+}
+
+// Any guess changes the path, not the result: all constraints, none,
+// random subsets and indices out of range, on random QPs with bounds and
+// rows, each solve ends as the cold one does (solved at the same optimum,
+// or infeasible).
+TEST(DualActiveSetQp, AnyWarmStartGuessLeavesTheOutcomeUnchanged) {
+  int solved = 0, infeasible = 0;
+  for (unsigned seed = 1; seed <= 100; ++seed) {
+    const int n = 3 + static_cast<int>(seed % 6);
+    const int m = 2 + static_cast<int>(seed % 7);
+    QpInstance p;
+    p.H = RandomSpd(n, seed);
+    std::srand(2000 + seed);
+    p.g = 3.0 * Eigen::VectorXd::Random(n);
+    p.A = Eigen::MatrixXd::Random(m, n);
+    p.b = 0.5 * Eigen::VectorXd::Random(m);
+    p.lo = Eigen::VectorXd::Constant(n, -1.0);
+    p.hi = Eigen::VectorXd::Constant(n, 1.0);
+    if (seed % 5 == 0) p.hi[0] = p.lo[0];  // a fixed variable
+    DualActiveSetQp cold;
+    const DualActiveSetQp::Result c = Solve(&cold, p);
+    ASSERT_NE(c.status, Status::kFailed) << seed << ": " << c.message;
+    const int total = m + 2 * n;
+    std::vector<std::vector<int>> guesses(4);
+    for (int k = 0; k < total; ++k) guesses[0].push_back(k);  // all
+    for (int k = 0; k < total; ++k) {
+      if (std::rand() % 2) guesses[1].push_back(k);
+      if (std::rand() % 3 == 0) guesses[2].push_back(total - 1 - k);
+    }
+    guesses[3] = {-1, total, total + 5, 0, 0};  // out of range, repeated
+    for (size_t i = 0; i < guesses.size(); ++i) {
+      DualActiveSetQp warm;
+      const DualActiveSetQp::Result w =
+          warm.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, guesses[i]);
+      ASSERT_EQ(w.status, c.status)
+          << seed << " guess " << i << ": " << w.message;
+      if (w.status != Status::kSolved) continue;
+      ExpectKkt(p, warm.x(), warm.multipliers(), 1e-9);
+      const double scale = 1.0 + cold.x().lpNorm<Eigen::Infinity>();
+      EXPECT_LT((warm.x() - cold.x()).lpNorm<Eigen::Infinity>(), 1e-8 * scale)
+          << seed << " guess " << i;
+    }
+    ++(c.status == Status::kSolved ? solved : infeasible);
+  }
+  EXPECT_GT(solved, 30);  // both outcomes exercised
+  EXPECT_GT(infeasible, 5);
+}
+
 // Once the buffers have their sizes, a solve allocates nothing.
 TEST(DualActiveSetQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
   RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
@@ -295,6 +381,8 @@ TEST(DualActiveSetQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
   ASSERT_TRUE(LoadQp(
       std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
   DualActiveSetQp qp;
+  std::vector<int> guess;
+  guess.reserve(p.b.size() + 2 * p.g.size());
   for (int round = 0; round < 3; ++round) {
     p.b.array() += 0.01 * round;  // another active set
     long allocations;
@@ -302,6 +390,11 @@ TEST(DualActiveSetQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
     {
       testing_support::AllocationCounter counter;
       r = Solve(&qp, p);
+      // Warm-started from its own active set, as the sqp solver does.
+      if (r.status == Status::kSolved) {
+        guess = qp.active_set();
+        r = qp.Solve(p.H, p.g, p.A, p.b, p.lo, p.hi, guess);
+      }
       allocations = counter.count();
     }
     ASSERT_EQ(r.status, Status::kSolved) << r.message;

@@ -706,7 +706,8 @@ TEST(NlpSolverOptions, AlternativeConfigurationsAgreeOnTheObstacleMpc) {
     values_only.ceres_line_search_interpolation = interpolation;
     configurations.emplace_back("ceres_al", values_only);
   }
-  for (const char* qp : {"dual_active_set", "interior_point"}) {
+  for (const char* qp :
+       {"dual_active_set", "dual_active_set_cold", "interior_point"}) {
     NlpSolverOptions sqp = options;
     sqp.sqp_qp_solver = qp;
     configurations.emplace_back("sqp", sqp);

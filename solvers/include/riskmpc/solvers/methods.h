@@ -58,8 +58,8 @@ struct MethodSpec {
   double min_lengthscale = 0.0;
   CeresSettings ceres;  // ceres_penalty and ceres_al
   // sqp's QP solver (NlpSolverOptions::sqp_qp_solver): the presets'
-  // "dual_active_set", or "interior_point" for a study (ablation
-  // --sqp_qp_solver).
+  // "dual_active_set", or "dual_active_set_cold" or "interior_point" for a
+  // study (ablation --sqp_qp_solver).
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
 };
 

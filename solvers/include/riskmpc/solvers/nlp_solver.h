@@ -88,9 +88,14 @@ struct NlpSolverOptions {
   // sqp: the QP solver. "dual_active_set": the Goldfarb-Idnani method,
   // exact and several times faster on an MPC step's QP, with the
   // interior-point QP as its fallback where the linearised constraints
-  // cannot be met, a multiplier exceeds the elastic weight, or it fails.
-  // "interior_point": the elastic interior-point QP alone (the sqp of
-  // versions before the dual active set; docs/solvers.md).
+  // cannot be met, a multiplier exceeds the elastic weight, or it fails;
+  // each QP first tries the constraints active in the one before (the
+  // first QP of a solve: those with positive warm-start multipliers and
+  // the bounds the warm start is on), which changes the path to the
+  // optimum, not the optimum. "dual_active_set_cold": the same method,
+  // every QP from the unconstrained minimiser (the versions before the
+  // warm start). "interior_point": the elastic interior-point QP alone
+  // (the versions before the dual active set; docs/solvers.md).
   std::string sqp_qp_solver = "dual_active_set";
   // sqp: interior-point iterations per QP.
   int sqp_max_qp_iterations = 60;
