@@ -78,6 +78,12 @@ QpInstance Unbounded(const Eigen::MatrixXd& H, const Eigen::VectorXd& g) {
   return p;
 }
 
+// A QP of the sqp solver in closed loop (tests/data/sqp_active_set_qp.txt).
+bool LoadMpcStepQp(QpInstance* p) {
+  return LoadQp(std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt",
+                p);
+}
+
 DualActiveSetQp::Result Solve(DualActiveSetQp* qp, const QpInstance& p) {
   return qp->Solve(p.H, p.g, p.A, p.b, p.lo, p.hi);
 }
@@ -209,8 +215,7 @@ TEST(DualActiveSetQp, MeetsTheKktConditionsAndAgreesWithTheInteriorPointQp) {
 // objective; the active-set solution meets the KKT conditions to round-off.
 TEST(DualActiveSetQp, SolvesAnMpcStepQpExactly) {
   QpInstance p;
-  ASSERT_TRUE(LoadQp(
-      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  ASSERT_TRUE(LoadMpcStepQp(&p));
   DualActiveSetQp qp;
   const DualActiveSetQp::Result r = Solve(&qp, p);
   ASSERT_EQ(r.status, Status::kSolved) << r.message;
@@ -296,8 +301,7 @@ TEST(DualActiveSetQp, SolvesOrProvesInfeasibleEveryDegenerateRandomQp) {
 // active constraint.
 TEST(DualActiveSetQp, WarmStartedFromANearbyQpReachesTheSameOptimumSooner) {
   QpInstance p;
-  ASSERT_TRUE(LoadQp(
-      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  ASSERT_TRUE(LoadMpcStepQp(&p));
   DualActiveSetQp qp;
   const DualActiveSetQp::Result first = Solve(&qp, p);
   ASSERT_EQ(first.status, Status::kSolved) << first.message;
@@ -378,8 +382,7 @@ TEST(DualActiveSetQp, AnyWarmStartGuessLeavesTheOutcomeUnchanged) {
 TEST(DualActiveSetQp, AllocatesNothingOnceItsBuffersHaveTheirSizes) {
   RISKMPC_SKIP_UNLESS_ALLOCATIONS_COUNTED();
   QpInstance p;
-  ASSERT_TRUE(LoadQp(
-      std::string(RISKMPC_TEST_DATA_DIR) + "/sqp_active_set_qp.txt", &p));
+  ASSERT_TRUE(LoadMpcStepQp(&p));
   DualActiveSetQp qp;
   std::vector<int> guess;
   guess.reserve(p.b.size() + 2 * p.g.size());
