@@ -784,6 +784,44 @@ TEST(NlpSolverOptions,
   }
 }
 
+// The warm start of sqp's QPs changes their path, not their solutions:
+// with and without it, sqp takes the same iterations to the same point (to
+// round-off), from zero and from the warm start of a nearby problem, whose
+// first QP the warm-start multipliers guess.
+TEST(SqpSolver, TakesTheSameIteratesWithWarmAndColdStartedQps) {
+  DoubleIntegratorMpc first(20, 0.0, /*goal_y=*/0.0);
+  DoubleIntegratorMpc second(20, 0.0, /*goal_y=*/0.1);
+  Eigen::VectorXd z[2];
+  SolverSummary summary[2][2];
+  const char* qp_solvers[2] = {"dual_active_set", "dual_active_set_cold"};
+  for (int i = 0; i < 2; ++i) {
+    NlpSolverOptions options = TestOptions();
+    options.max_iterations = 500;
+    options.sqp_qp_solver = qp_solvers[i];
+    auto solver = MakeSolver("sqp", options);
+    ASSERT_NE(solver, nullptr);
+    z[i] = Eigen::VectorXd::Zero(first.NumVariables());
+    SolverWarmStart warm;
+    summary[i][0] = solver->Solve(first, z[i].data(), &warm);
+    ASSERT_GT((warm.multipliers.array() > 0.0).count(), 0)
+        << "no active constraint to guess from";
+    summary[i][1] = solver->Solve(second, z[i].data(), &warm);
+    for (const SolverSummary& s : summary[i]) {
+      ASSERT_EQ(s.termination, SolverTermination::kConverged)
+          << qp_solvers[i] << ": " << s.BriefReport();
+    }
+  }
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GT(summary[0][k].iterations, 0) << k;
+    EXPECT_EQ(summary[0][k].iterations, summary[1][k].iterations) << k;
+    EXPECT_NEAR(summary[0][k].cost, summary[1][k].cost,
+                1e-9 * summary[1][k].cost)
+        << k;
+  }
+  EXPECT_LT((z[0] - z[1]).lpNorm<Eigen::Infinity>(),
+            1e-8 * (1.0 + z[1].lpNorm<Eigen::Infinity>()));
+}
+
 TEST(CeresPenaltySolver, ViolatesLessWithALargerPenaltyWeight) {
   DoubleIntegratorMpc problem;
   double violation[2];
