@@ -63,6 +63,21 @@ bool ParseIntFlag(const std::string& flag, const std::string& text, int* value,
   return true;
 }
 
+// A finite or infinite number; the range is checked by IsValid, as for the
+// integer flags.
+bool ParseDoubleFlag(const std::string& flag, const std::string& text,
+                     double* value, std::string* error) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || errno != 0) {
+    *error = "--" + flag + " must be a number, got " + Quoted(text);
+    return false;
+  }
+  *value = v;
+  return true;
+}
+
 std::vector<std::string> SplitList(const std::string& text, char sep) {
   std::vector<std::string> parts;
   std::string current;
@@ -386,6 +401,13 @@ bool AblationOptions::IsValid(std::string* error) const {
     return fail("--min_lengthscale must be finite and >= 0, got " +
                 std::to_string(min_lengthscale));
   }
+  if (!(epsilon > 0.0 && epsilon < 1.0)) {
+    return fail("--epsilon must be in (0, 1), got " + std::to_string(epsilon));
+  }
+  if (!(theta >= 0.0) || !std::isfinite(theta)) {
+    return fail("--theta must be finite and >= 0, got " +
+                std::to_string(theta));
+  }
   if (steps != -1 && steps < 1) {
     return fail("--steps must be >= 1 (or -1 for the scenario's), got " +
                 std::to_string(steps));
@@ -410,6 +432,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "trajectories",
       "shard",
       "min_lengthscale",
+      "epsilon",
+      "theta",
       "ceres_line_search_interpolation",
       "ceres_trust_region",
       "ceres_linear_solver",
@@ -510,15 +534,11 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
     } else if (name == "steps") {
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
     } else if (name == "min_lengthscale") {
-      // The range is checked by IsValid, as for the integer flags.
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || errno != 0) {
-        *err = "--min_lengthscale must be a number, got " + Quoted(value);
-        return false;
-      }
-      o.min_lengthscale = v;
+      if (!ParseDoubleFlag(name, value, &o.min_lengthscale, err)) return false;
+    } else if (name == "epsilon") {
+      if (!ParseDoubleFlag(name, value, &o.epsilon, err)) return false;
+    } else if (name == "theta") {
+      if (!ParseDoubleFlag(name, value, &o.theta, err)) return false;
     } else if (kCeresNames.count(name)) {
       // The solver options know the names; checked here so that a bad value
       // stops the run before any job starts.
@@ -610,6 +630,10 @@ prints per-method statistics in the style of the paper's Table I.
   --stop_on_collision        end a run at its first collision
   --min_lengthscale=X        floor on the learned GPs' lengthscales
                              (standardised units; default 0: none)
+  --epsilon=X                the risk measures' confidence level, in (0, 1)
+                             (default 0.95, the presets'; a study)
+  --theta=X                  the Wasserstein radius of the DR measures, >= 0
+                             (default 0.1, the presets'; a study)
   --no_ceres_line_search     ceres_al and ceres_penalty without Ceres'
                              projected line search (a study; the presets
                              keep it)
@@ -701,6 +725,8 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
   MethodSpec spec;
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
   spec.min_lengthscale = settings.min_lengthscale;
+  spec.epsilon = settings.epsilon;
+  spec.theta = settings.theta;
   spec.ceres = settings.ceres;
   spec.sqp_qp_solver = settings.sqp_qp_solver;
   record->propagation = spec.propagation;
@@ -890,6 +916,8 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["steps"] = report.steps;
   j["stop_on_collision"] = report.stop_on_collision;
   j["min_lengthscale"] = report.min_lengthscale;
+  j["epsilon"] = report.epsilon;
+  j["theta"] = report.theta;
   CeresToJson(report.ceres, &j);
   j["sqp_qp_solver"] = report.sqp_qp_solver;
   j["timing"] = timing;
@@ -945,6 +973,12 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
      << (report.stop_on_collision ? ", runs end at a collision" : "");
   if (report.min_lengthscale > 0.0) {
     os << ", GP lengthscales >= " << report.min_lengthscale;
+  }
+  if (report.epsilon != AblationOptions().epsilon) {
+    os << ", epsilon " << report.epsilon;
+  }
+  if (report.theta != AblationOptions().theta) {
+    os << ", theta " << report.theta;
   }
   os << DescribeCeres(report.ceres);
   if (report.sqp_qp_solver != AblationOptions().sqp_qp_solver) {
@@ -1081,6 +1115,8 @@ Json ConfigJson(const AblationReport& report) {
   c["steps"] = report.steps;
   c["stop_on_collision"] = report.stop_on_collision;
   c["min_lengthscale"] = report.min_lengthscale;
+  c["epsilon"] = report.epsilon;
+  c["theta"] = report.theta;
   CeresToJson(report.ceres, &c);
   c["sqp_qp_solver"] = report.sqp_qp_solver;
   return c;
@@ -1156,6 +1192,9 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
         merged.min_lengthscale = c.value("min_lengthscale", 0.0);
+        // Shards of the versions before the keys used the presets' values.
+        merged.epsilon = c.value("epsilon", AblationOptions().epsilon);
+        merged.theta = c.value("theta", AblationOptions().theta);
         merged.ceres = CeresFromJson(c);
         // Shards of the versions before the key solved sqp's QPs with the
         // interior-point method.
@@ -1329,6 +1368,8 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.steps = o.steps > 0 ? o.steps : scenario->steps;
   report.stop_on_collision = o.stop_on_collision;
   report.min_lengthscale = o.min_lengthscale;
+  report.epsilon = o.epsilon;
+  report.theta = o.theta;
   report.ceres = o.ceres;
   report.sqp_qp_solver = o.sqp_qp_solver;
 
@@ -1339,6 +1380,8 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.steps = report.steps;
   settings.stop_on_collision = o.stop_on_collision;
   settings.min_lengthscale = o.min_lengthscale;
+  settings.epsilon = o.epsilon;
+  settings.theta = o.theta;
   settings.ceres = o.ceres;
   settings.sqp_qp_solver = o.sqp_qp_solver;
   settings.trajectories = o.trajectories;

@@ -46,6 +46,11 @@ struct AblationOptions {
   // Floor on the lengthscales the learned GPs (ego residual and obstacles)
   // may choose, in standardised input units; 0: none (the presets).
   double min_lengthscale = 0.0;
+  // The risk measures' confidence level and Wasserstein radius
+  // (RiskOptions; docs/risk.md) for every method: the presets' by default,
+  // --epsilon and --theta for a study.
+  double epsilon = MethodSpec().epsilon;
+  double theta = MethodSpec().theta;
   // Ceres' configuration in ceres_al and ceres_penalty; the defaults are
   // the presets' (--no_ceres_line_search, --ceres_line_search_interpolation,
   // --ceres_trust_region, --ceres_linear_solver change it for a study).
@@ -119,8 +124,10 @@ using JobControllerFactory = std::function<std::unique_ptr<Controller>(
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;  // AblationOptions::min_lengthscale
-  CeresSettings ceres;           // AblationOptions::ceres
+  double min_lengthscale = 0.0;           // AblationOptions::min_lengthscale
+  double epsilon = MethodSpec().epsilon;  // AblationOptions::epsilon
+  double theta = MethodSpec().theta;      // AblationOptions::theta
+  CeresSettings ceres;                    // AblationOptions::ceres
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
   std::string trajectories;  // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
@@ -189,8 +196,10 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;  // of the learned GPs; 0: none
-  CeresSettings ceres;           // AblationOptions::ceres
+  double min_lengthscale = 0.0;           // of the learned GPs; 0: none
+  double epsilon = MethodSpec().epsilon;  // of every method's risk measure
+  double theta = MethodSpec().theta;
+  CeresSettings ceres;  // AblationOptions::ceres
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.

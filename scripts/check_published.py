@@ -35,6 +35,10 @@ def ablation_flags(published):
         flags.append("--stop_on_collision")
     if published.get("min_lengthscale", 0.0):
         flags.append(f"--min_lengthscale={published['min_lengthscale']!r}")
+    # Files without the keys used the presets' values, the defaults.
+    for key in ("epsilon", "theta"):
+        if key in published:
+            flags.append(f"--{key}={published[key]!r}")
     if published.get("ceres_line_search") is False:
         flags.append("--no_ceres_line_search")
     # Ceres' settings, where a study changed them from the presets'.

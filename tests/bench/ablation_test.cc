@@ -112,6 +112,11 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_FALSE(o.merging());
   EXPECT_TRUE(o.timing);
   EXPECT_EQ(o.min_lengthscale, 0.0);
+  // The risk measures' parameters of the presets.
+  EXPECT_EQ(o.epsilon, 0.95);
+  EXPECT_EQ(o.epsilon, MethodSpec().epsilon);
+  EXPECT_EQ(o.theta, 0.1);
+  EXPECT_EQ(o.theta, MethodSpec().theta);
   // Ceres as the presets configure it.
   EXPECT_TRUE(o.ceres.line_search);
   EXPECT_EQ(o.ceres.line_search_interpolation, "cubic");
@@ -180,6 +185,17 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.sqp_qp_solver, "interior_point");
 }
 
+TEST(ParseAblationFlags, ReadsTheRiskParameters) {
+  AblationOptions o;
+  std::string error;
+  ASSERT_TRUE(ParseAblationFlags({"--epsilon=0.9", "--theta", "2"}, &o, &error))
+      << error;
+  EXPECT_EQ(o.epsilon, 0.9);
+  EXPECT_EQ(o.theta, 2.0);
+  ASSERT_TRUE(ParseAblationFlags({"--theta=0"}, &o, &error)) << error;
+  EXPECT_EQ(o.theta, 0.0);  // the measures' nominal case
+}
+
 TEST(ParseAblationFlags, AcceptsEveryQpSolverOfSqp) {
   for (const char* qp :
        {"dual_active_set", "dual_active_set_cold", "interior_point"}) {
@@ -224,6 +240,13 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
       {{"--min_lengthscale=nan"}, "--min_lengthscale"},
       {{"--min_lengthscale=1e999"}, "--min_lengthscale"},
       {{"--min_lengthscale="}, "--min_lengthscale"},
+      {{"--epsilon=0"}, "--epsilon"},
+      {{"--epsilon=1"}, "--epsilon"},
+      {{"--epsilon=nan"}, "--epsilon"},
+      {{"--epsilon=high"}, "--epsilon"},
+      {{"--theta=-0.1"}, "--theta"},
+      {{"--theta=inf"}, "--theta"},
+      {{"--theta="}, "--theta"},
       {{"--ceres_line_search_interpolation=wolfe"},
        "--ceres_line_search_interpolation"},
       {{"--ceres_line_search_interpolation"},
@@ -640,6 +663,29 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   EXPECT_EQ(report.sqp_qp_solver, "interior_point");
   ASSERT_TRUE(MergeShardFiles({s0, s1}, &report, &error)) << error;
   EXPECT_EQ(report.sqp_qp_solver, "dual_active_set");
+  // The same for the risk parameters; shards written before their keys
+  // used the presets' values.
+  const std::string t1 = TempPath("t1.json");
+  ASSERT_EQ(
+      RunMain(With(args, {"--theta=0.5", "--shard=1/2", "--output=" + t1}))
+          .code,
+      0);
+  EXPECT_FALSE(MergeShardFiles({s0, t1}, &report, &error));
+  EXPECT_NE(error.find("theta"), std::string::npos) << error;
+  std::vector<std::string> without_risk_keys;
+  for (const std::string& path : {s0, s1}) {
+    std::ifstream in(path);
+    nlohmann::json shard = nlohmann::json::parse(in);
+    shard["config"].erase("epsilon");
+    shard["config"].erase("theta");
+    without_risk_keys.push_back(shard.dump());
+  }
+  report = AblationReport();
+  ASSERT_TRUE(MergeShardTexts(without_risk_keys, {"old0.json", "old1.json"},
+                              &report, &error))
+      << error;
+  EXPECT_EQ(report.epsilon, 0.95);
+  EXPECT_EQ(report.theta, 0.1);
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -782,6 +828,28 @@ TEST(AblationMain, PassesTheQpSolverToSqp) {
       EXPECT_EQ(ra, rb);
     } else {
       EXPECT_NE(ra["total_cost"], rb["total_cost"]);
+    }
+  }
+}
+
+TEST(AblationMain, PassesTheRiskParametersToEveryMethod) {
+  // A larger Wasserstein radius tightens DR-UT-MPC's risk bound (paper eq.
+  // 14), another confidence level CVaR-MPC's; Vanilla-MPC has no risk
+  // constraint and runs the same. The report records both parameters.
+  for (const std::string method : {"dr-ut-mpc", "cvar-mpc", "vanilla-mpc"}) {
+    const std::string m = "--methods=" + method;
+    const nlohmann::json a = ShortLearnedRun({m});
+    const nlohmann::json b = ShortLearnedRun({m, "--theta=2", "--epsilon=0.8"});
+    EXPECT_EQ(a["theta"], 0.1);
+    EXPECT_EQ(a["epsilon"], 0.95);
+    EXPECT_EQ(b["theta"], 2.0);
+    EXPECT_EQ(b["epsilon"], 0.8);
+    const nlohmann::json& ra = a["results"][0]["runs_detail"][0];
+    const nlohmann::json& rb = b["results"][0]["runs_detail"][0];
+    if (method == "vanilla-mpc") {
+      EXPECT_EQ(ra, rb) << method;
+    } else {
+      EXPECT_NE(ra["total_cost"], rb["total_cost"]) << method;
     }
   }
 }
