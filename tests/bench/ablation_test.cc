@@ -650,15 +650,20 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
             0);
   EXPECT_FALSE(MergeShardFiles({s0, q1}, &report, &error));
   EXPECT_NE(error.find("sqp_qp_solver"), std::string::npos) << error;
-  std::vector<std::string> without_key;
-  for (const std::string& path : {s0, s1}) {
-    std::ifstream in(path);
-    nlohmann::json shard = nlohmann::json::parse(in);
-    shard["config"].erase("sqp_qp_solver");
-    without_key.push_back(shard.dump());
-  }
-  ASSERT_TRUE(
-      MergeShardTexts(without_key, {"old0.json", "old1.json"}, &report, &error))
+  // The texts of s0 and s1 as the versions before the given keys wrote
+  // them.
+  auto without = [&](const std::vector<std::string>& keys) {
+    std::vector<std::string> texts;
+    for (const std::string& path : {s0, s1}) {
+      std::ifstream in(path);
+      nlohmann::json shard = nlohmann::json::parse(in);
+      for (const std::string& key : keys) shard["config"].erase(key);
+      texts.push_back(shard.dump());
+    }
+    return texts;
+  };
+  ASSERT_TRUE(MergeShardTexts(without({"sqp_qp_solver"}),
+                              {"old0.json", "old1.json"}, &report, &error))
       << error;
   EXPECT_EQ(report.sqp_qp_solver, "interior_point");
   ASSERT_TRUE(MergeShardFiles({s0, s1}, &report, &error)) << error;
@@ -672,17 +677,9 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
       0);
   EXPECT_FALSE(MergeShardFiles({s0, t1}, &report, &error));
   EXPECT_NE(error.find("theta"), std::string::npos) << error;
-  std::vector<std::string> without_risk_keys;
-  for (const std::string& path : {s0, s1}) {
-    std::ifstream in(path);
-    nlohmann::json shard = nlohmann::json::parse(in);
-    shard["config"].erase("epsilon");
-    shard["config"].erase("theta");
-    without_risk_keys.push_back(shard.dump());
-  }
   report = AblationReport();
-  ASSERT_TRUE(MergeShardTexts(without_risk_keys, {"old0.json", "old1.json"},
-                              &report, &error))
+  ASSERT_TRUE(MergeShardTexts(without({"epsilon", "theta"}),
+                              {"old0.json", "old1.json"}, &report, &error))
       << error;
   EXPECT_EQ(report.epsilon, 0.95);
   EXPECT_EQ(report.theta, 0.1);
