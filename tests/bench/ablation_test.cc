@@ -830,23 +830,40 @@ TEST(AblationMain, PassesTheQpSolverToSqp) {
 }
 
 TEST(AblationMain, PassesTheRiskParametersToEveryMethod) {
-  // A larger Wasserstein radius tightens DR-UT-MPC's risk bound (paper eq.
-  // 14), another confidence level CVaR-MPC's; Vanilla-MPC has no risk
-  // constraint and runs the same. The report records both parameters.
+  // Another confidence level and Wasserstein radius change the risk that
+  // DR-UT-MPC and CVaR-MPC predict for their plans (paper eq. 14, and the
+  // moment bound of CVaR), whether or not the constraint binds in these 60
+  // steps; Vanilla-MPC, whose measure is the mean, runs the same. The
+  // report records both parameters.
   for (const std::string method : {"dr-ut-mpc", "cvar-mpc", "vanilla-mpc"}) {
     const std::string m = "--methods=" + method;
-    const nlohmann::json a = ShortLearnedRun({m});
-    const nlohmann::json b = ShortLearnedRun({m, "--theta=2", "--epsilon=0.8"});
+    const std::string dir_a = TempPath("risk_default_" + method);
+    const std::string dir_b = TempPath("risk_changed_" + method);
+    const nlohmann::json a = ShortLearnedRun({m, "--trajectories=" + dir_a});
+    const nlohmann::json b = ShortLearnedRun(
+        {m, "--theta=2", "--epsilon=0.8", "--trajectories=" + dir_b});
     EXPECT_EQ(a["theta"], 0.1);
     EXPECT_EQ(a["epsilon"], 0.95);
     EXPECT_EQ(b["theta"], 2.0);
     EXPECT_EQ(b["epsilon"], 0.8);
-    const nlohmann::json& ra = a["results"][0]["runs_detail"][0];
-    const nlohmann::json& rb = b["results"][0]["runs_detail"][0];
+    std::istringstream log_a(
+        ReadFile(dir_a + "/" + TrajectoryFileName(method, 0)));
+    std::istringstream log_b(
+        ReadFile(dir_b + "/" + TrajectoryFileName(method, 0)));
+    int steps = 0, differing = 0;
+    for (std::string la, lb; std::getline(log_a, la) && std::getline(log_b, lb);
+         ++steps) {
+      const nlohmann::json sa = nlohmann::json::parse(la);
+      const nlohmann::json sb = nlohmann::json::parse(lb);
+      if (sa["predicted_risk"] != sb["predicted_risk"]) ++differing;
+    }
+    EXPECT_EQ(steps, 60) << method;
     if (method == "vanilla-mpc") {
-      EXPECT_EQ(ra, rb) << method;
+      EXPECT_EQ(differing, 0) << method;
+      EXPECT_EQ(a["results"][0]["runs_detail"][0],
+                b["results"][0]["runs_detail"][0]);
     } else {
-      EXPECT_NE(ra["total_cost"], rb["total_cost"]) << method;
+      EXPECT_GT(differing, 0) << method;
     }
   }
 }
