@@ -401,13 +401,15 @@ bool AblationOptions::IsValid(std::string* error) const {
     return fail("--min_lengthscale must be finite and >= 0, got " +
                 std::to_string(min_lengthscale));
   }
-  if (!(epsilon > 0.0 && epsilon < 1.0)) {
-    return fail("--epsilon must be in (0, 1), got " + std::to_string(epsilon));
-  }
-  if (!(theta >= 0.0) || !std::isfinite(theta)) {
-    return fail("--theta must be finite and >= 0, got " +
-                std::to_string(theta));
-  }
+  // The risk measures' own checks, one flag at a time so that the message
+  // names it.
+  RiskOptions risk;
+  risk.epsilon = epsilon;
+  std::string why;
+  if (!risk.IsValid(&why)) return fail("--epsilon: " + why);
+  risk = RiskOptions();
+  risk.theta = theta;
+  if (!risk.IsValid(&why)) return fail("--theta: " + why);
   if (steps != -1 && steps < 1) {
     return fail("--steps must be >= 1 (or -1 for the scenario's), got " +
                 std::to_string(steps));

@@ -371,8 +371,10 @@ void RegisterAll() {
   // sqp's QP solver: the presets', and for studies the interior-point QP
   // alone and the dual active set without its warm start.
   const std::string preset_qp = NlpSolverOptions().sqp_qp_solver;
-  const std::string interior_point_qp = "interior_point";
-  const std::string cold_qp = "dual_active_set_cold";
+  // The two studies, each a benchmark name suffix and its QP solver.
+  const std::pair<std::string, std::string> qp_studies[] = {
+      {"interior_point_qp", "interior_point"},
+      {"cold_qp", "dual_active_set_cold"}};
   const std::vector<std::vector<int64_t>> sizes = {
       {10, 50}, {30, 25}, {30, 50}, {30, 100}, {30, 200}, {60, 50}};
   for (const std::string& p : PropagatorNames()) {
@@ -426,10 +428,7 @@ void RegisterAll() {
   // Studies: sqp with the interior-point QP alone, the QP of the versions
   // before the dual active set (other iterates), and with the dual active
   // set started cold at every QP (the same iterates up to round-off).
-  for (const auto& [suffix, qp_solver] :
-       {std::pair<std::string, std::string>{"interior_point_qp",
-                                            interior_point_qp},
-        {"cold_qp", cold_qp}}) {
+  for (const auto& [suffix, qp_solver] : qp_studies) {
     auto* study = benchmark::RegisterBenchmark(
         ("BM_Solve/ut/dr_cvar_bound/sqp/" + suffix).c_str(), BM_Solve, "ut",
         "dr_cvar_bound", "sqp", CeresSettings(), qp_solver, kSlowCar);
@@ -452,10 +451,7 @@ void RegisterAll() {
         ->Iterations(1);
   }
   for (const std::string m : {"dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
-    for (const auto& [suffix, qp_solver] :
-         {std::pair<std::string, std::string>{"interior_point_qp",
-                                              interior_point_qp},
-          {"cold_qp", cold_qp}}) {
+    for (const auto& [suffix, qp_solver] : qp_studies) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
           CeresSettings(), qp_solver)

@@ -224,10 +224,9 @@ def render(raw, args):
             return (f"{ms(x['median_ms'] * 1e3)} (QPs {x['linear_solver_ms']:.2f} ms per step, "
                     f"{fb:.0f} fallback stage{'' if round(fb) == 1 else 's'})")
         return f"`{name[len('dr-ut-mpc'):]}` {part(v)} against {part(w)} with the presets' warm-started dual active set"
-    qp_rows = [r for r in (qp_study("dr-ut-mpc@sqp", "interior_point_qp"),
-                           qp_study("dr-ut-mpc@sqp:2", "interior_point_qp")) if r]
-    cold_rows = [r for r in (qp_study("dr-ut-mpc@sqp", "cold_qp"),
-                             qp_study("dr-ut-mpc@sqp:2", "cold_qp")) if r]
+    def qp_study_rows(suffix):
+        return [r for r in (qp_study(name, suffix) for name in ("dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2")) if r]
+    qp_rows, cold_rows = qp_study_rows("interior_point_qp"), qp_study_rows("cold_qp")
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
