@@ -451,7 +451,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
                                                  "no_timing",
                                                  "quiet",
                                                  "stop_on_collision",
-                                                 "no_ceres_line_search"};
+                                                 "no_ceres_line_search",
+                                                 "shift_multipliers"};
   bool in_merge = false;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
@@ -500,6 +501,7 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (name == "quiet") o.quiet = true;
       if (name == "stop_on_collision") o.stop_on_collision = true;
       if (name == "no_ceres_line_search") o.ceres.line_search = false;
+      if (name == "shift_multipliers") o.shift_multipliers = true;
       continue;
     }
     if (!kValued.count(name)) {
@@ -654,6 +656,9 @@ prints per-method statistics in the style of the paper's Table I.
                              presets', each QP warm-started from the one
                              before; dual_active_set_cold, every QP from
                              scratch, and interior_point alone: studies)
+  --shift_multipliers        carry each solve's multipliers to the next one
+                             shifted by one stage, as the plan is (the
+                             presets keep them at their index: a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl
@@ -731,6 +736,7 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
   spec.theta = settings.theta;
   spec.ceres = settings.ceres;
   spec.sqp_qp_solver = settings.sqp_qp_solver;
+  spec.shift_multipliers = settings.shift_multipliers;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -922,6 +928,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   j["theta"] = report.theta;
   CeresToJson(report.ceres, &j);
   j["sqp_qp_solver"] = report.sqp_qp_solver;
+  j["shift_multipliers"] = report.shift_multipliers;
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -986,6 +993,7 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   if (report.sqp_qp_solver != AblationOptions().sqp_qp_solver) {
     os << ", sqp's QP solver " << report.sqp_qp_solver;
   }
+  if (report.shift_multipliers) os << ", multipliers shifted by one stage";
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
@@ -1121,6 +1129,7 @@ Json ConfigJson(const AblationReport& report) {
   c["theta"] = report.theta;
   CeresToJson(report.ceres, &c);
   c["sqp_qp_solver"] = report.sqp_qp_solver;
+  c["shift_multipliers"] = report.shift_multipliers;
   return c;
 }
 
@@ -1201,6 +1210,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         // Shards of the versions before the key solved sqp's QPs with the
         // interior-point method.
         merged.sqp_qp_solver = c.value("sqp_qp_solver", "interior_point");
+        merged.shift_multipliers = c.value("shift_multipliers", false);
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1374,6 +1384,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   report.theta = o.theta;
   report.ceres = o.ceres;
   report.sqp_qp_solver = o.sqp_qp_solver;
+  report.shift_multipliers = o.shift_multipliers;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1386,6 +1397,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   settings.theta = o.theta;
   settings.ceres = o.ceres;
   settings.sqp_qp_solver = o.sqp_qp_solver;
+  settings.shift_multipliers = o.shift_multipliers;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

@@ -59,6 +59,9 @@ struct AblationOptions {
   // (--sqp_qp_solver) "dual_active_set_cold" (no warm start) or
   // "interior_point" (the QP of the versions before the dual active set).
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
+  // Each solve's multipliers shifted by one stage for the next one
+  // (--shift_multipliers, a study; MpcController::Options).
+  bool shift_multipliers = false;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -129,7 +132,8 @@ struct RunSettings {
   double theta = MethodSpec().theta;      // AblationOptions::theta
   CeresSettings ceres;                    // AblationOptions::ceres
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
-  std::string trajectories;  // directory, or empty
+  bool shift_multipliers = false;  // AblationOptions::shift_multipliers
+  std::string trajectories;        // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
 };
@@ -201,6 +205,7 @@ struct AblationReport {
   double theta = MethodSpec().theta;
   CeresSettings ceres;  // AblationOptions::ceres
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
+  bool shift_multipliers = false;  // AblationOptions::shift_multipliers
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

@@ -259,13 +259,15 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 // window fills at 50), then kTimedSteps steps through the intersection, each
 // timed alone. The counters give the median, p95 and mean per step over all
 // timed steps, the fallback stages, and the model evaluations per step; the
-// targets are medians. ceres: how ceres_al configures Ceres, and
-// sqp_qp_solver sqp's QP solver (the presets' by default; the others for a
-// study).
+// targets are medians. ceres: how ceres_al configures Ceres, sqp_qp_solver
+// sqp's QP solver, and shift_multipliers whether the controller shifts the
+// warm start's multipliers by one stage (the presets' by default; the others
+// for a study).
 constexpr int kTimedSteps = 150;
 
 void BM_ControlStep(benchmark::State& state, std::string method,
-                    CeresSettings ceres, std::string sqp_qp_solver) {
+                    CeresSettings ceres, std::string sqp_qp_solver,
+                    bool shift_multipliers) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
   if (!scenario) Die(error);
@@ -273,6 +275,7 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   if (!ParseMethod(method, &spec, &error)) Die(error);
   spec.ceres = ceres;
   spec.sqp_qp_solver = sqp_qp_solver;
+  spec.shift_multipliers = shift_multipliers;
   const int warmup = 60;
   std::vector<double> step_ms;
   int fallbacks = 0;
@@ -446,7 +449,8 @@ void RegisterAll() {
   steps.push_back("dr-ut-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m, CeresSettings(), preset_qp)
+                                 BM_ControlStep, m, CeresSettings(), preset_qp,
+                                 false)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
@@ -454,7 +458,7 @@ void RegisterAll() {
     for (const auto& [suffix, qp_solver] : qp_studies) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          CeresSettings(), qp_solver)
+          CeresSettings(), qp_solver, false)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
@@ -475,10 +479,20 @@ void RegisterAll() {
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          ceres, preset_qp)
+          ceres, preset_qp, false)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
+  }
+  // A study (other iterates): the warm start's multipliers shifted by one
+  // stage with the plan.
+  for (const std::string m :
+       {"vanilla-mpc", "dr-ut-mpc", "dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
+    benchmark::RegisterBenchmark(
+        ("BM_ControlStep/" + m + "/shifted_multipliers").c_str(),
+        BM_ControlStep, m, CeresSettings(), preset_qp, true)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
   }
 }
 

@@ -53,6 +53,8 @@ def ablation_flags(published):
     qp = published.get("sqp_qp_solver", "interior_point")
     if qp != "dual_active_set":
         flags.append(f"--sqp_qp_solver={qp}")
+    if published.get("shift_multipliers", False):
+        flags.append("--shift_multipliers")
     return flags
 
 

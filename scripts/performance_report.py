@@ -212,21 +212,40 @@ def render(raw, args):
     # inactive at both horizons), with the evaluations each solve made.
     away = {(sv, k): solve(sv, k, variant="pulling_away_car/") for sv in ("ceres_al", "sqp") for k in (30, 60)}
     away_found = all(g(n) is not None and sc(n, "evaluations") is not None for n in away.values())
+    def fallbacks(x):  # "N fallback stage(s)" of a step's counters
+        fb = x["fallback_stages"]
+        return f"{fb:.0f} fallback stage{'' if round(fb) == 1 else 's'}"
+
+    def study_pair(name, suffix):  # a study's step counters and its preset's
+        v, w = step.get(f"BM_ControlStep/{name}/{suffix}"), step.get(f"BM_ControlStep/{name}")
+        return None if v is None or w is None else (v, w)
+
     # The sqp presets with the interior-point QP alone (the QP before the
     # dual active set) and with the dual active set started cold: step, QP
     # time per step and fallback stages of each against the presets'.
     def qp_study(name, suffix):
-        v, w = step.get(f"BM_ControlStep/{name}/{suffix}"), step.get(f"BM_ControlStep/{name}")
-        if v is None or w is None:
+        pair = study_pair(name, suffix)
+        if pair is None:
             return None
         def part(x):
-            fb = x["fallback_stages"]
-            return (f"{ms(x['median_ms'] * 1e3)} (QPs {x['linear_solver_ms']:.2f} ms per step, "
-                    f"{fb:.0f} fallback stage{'' if round(fb) == 1 else 's'})")
-        return f"`{name[len('dr-ut-mpc'):]}` {part(v)} against {part(w)} with the presets' warm-started dual active set"
+            return f"{ms(x['median_ms'] * 1e3)} (QPs {x['linear_solver_ms']:.2f} ms per step, {fallbacks(x)})"
+        return (f"`{name[len('dr-ut-mpc'):]}` {part(pair[0])} against {part(pair[1])} "
+                "with the presets' warm-started dual active set")
     def qp_study_rows(suffix):
         return [r for r in (qp_study(name, suffix) for name in ("dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2")) if r]
     qp_rows, cold_rows = qp_study_rows("interior_point_qp"), qp_study_rows("cold_qp")
+    # A study (other iterates): the warm start's multipliers shifted by one
+    # stage with the plan; median and mean step and fallback stages of each
+    # method against the presets'.
+    def shift_part(name):
+        pair = study_pair(name, "shifted_multipliers")
+        if pair is None:
+            return None
+        def part(x):
+            return f"{x['median_ms']:.2f} ms (mean {x['mean_ms']:.2f} ms, {fallbacks(x)})"
+        return f"`{name}` {part(pair[0])} against {part(pair[1])}"
+    shift_rows = [r for r in (shift_part(n) for n in ("dr-ut-mpc", "vanilla-mpc", "dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2")) if r]
+    shift_dr, shift_van = sm("dr-ut-mpc/shifted_multipliers"), sm("vanilla-mpc/shifted_multipliers")
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -268,7 +287,10 @@ def render(raw, args):
     ] if qp_rows else []) + ([
         "| (not a target; a study, the same iterates up to round-off) the same with the dual active set started "
         "cold at every QP, the QP of `sqp` before its warm start | " + "; ".join(cold_rows) + " | - |"
-    ] if cold_rows else []) + [
+    ] if cold_rows else []) + ([
+        "| (not a target; a study, other iterates) the warm start's multipliers shifted by one stage with the plan "
+        f"(DR-UT / Vanilla {ratio(shift_dr, shift_van)}x) | " + "; ".join(shift_rows) + " | - |"
+    ] if shift_rows else []) + [
         f"| K = 60 <= 2.2x K = 30 (warm-started DR-UT-MPC solve, ceres_al) | {ms(s60)} / {ms(s30)} = {ratio(s60, s30)}x | {verdict(s60 is not None and s30 is not None and s60 <= 2.2 * s30)} |",
         f"| M = 200 <= 6x M = 50 (same solve) | {ms(s200)} / {ms(s30)} = {ratio(s200, s30)}x | {verdict(s200 is not None and s30 is not None and s200 <= 6 * s30)} |",
     ] + ([

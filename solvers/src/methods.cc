@@ -181,6 +181,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                         : StageIterationBudget(spec.solver);
   spec.ceres.ApplyTo(&o.solver_options);
   o.solver_options.sqp_qp_solver = spec.sqp_qp_solver;
+  o.shift_multipliers = spec.shift_multipliers;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;

@@ -387,6 +387,13 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   }
   if (warm_.multipliers.size() != problem.NumConstraints()) {
     warm_ = SolverWarmStart();
+  } else if (options_.shift_multipliers) {
+    problem.ShiftConstraintValues(&warm_.multipliers);
+    // IPOPT's bound multipliers belong to the controls, two per stage.
+    for (Eigen::VectorXd* b :
+         {&warm_.lower_bound_multipliers, &warm_.upper_bound_multipliers}) {
+      if (b->size() == 2 * K) b->head(2 * K - 2) = b->tail(2 * K - 2).eval();
+    }
   }
   const int propagations_before = problem.num_propagations();
   const int sensitivities_before =

@@ -85,6 +85,20 @@ int MpcProblem::NumConstraints() const {
   return K * num_obstacles() + (options_.lane_constraints ? 2 * K : 0);
 }
 
+void MpcProblem::ShiftConstraintValues(Eigen::VectorXd* values) const {
+  if (values->size() != NumConstraints()) return;
+  const int K = options_.horizon;
+  // Each block is stage-major with `width` rows per stage.
+  auto shift = [&](int offset, int width) {
+    for (int k = 0; k + 1 < K; ++k) {
+      values->segment(offset + k * width, width) =
+          values->segment(offset + (k + 1) * width, width);
+    }
+  };
+  shift(0, num_obstacles());
+  if (options_.lane_constraints) shift(NumRiskConstraints(), 2);
+}
+
 void MpcProblem::Bounds(double* lower, double* upper) const {
   for (int k = 0; k < options_.horizon; ++k) {
     lower[2 * k] = -options_.limits.max_accel;

@@ -16,6 +16,7 @@
 #include "ablation_runner.h"
 #include "riskmpc/core/path_follower.h"
 #include "riskmpc/core/scenario.h"
+#include "riskmpc/solvers/mpc_controller.h"
 #include "riskmpc/solvers/nlp_solver.h"
 
 namespace riskmpc {
@@ -132,6 +133,10 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_EQ(o.sqp_qp_solver, "dual_active_set");
   EXPECT_EQ(o.sqp_qp_solver, solver_defaults.sqp_qp_solver);
   EXPECT_EQ(o.sqp_qp_solver, MethodSpec().sqp_qp_solver);
+  // The multipliers at their own index, as the presets carry them.
+  EXPECT_FALSE(o.shift_multipliers);
+  EXPECT_EQ(o.shift_multipliers, MethodSpec().shift_multipliers);
+  EXPECT_EQ(o.shift_multipliers, MpcController::Options().shift_multipliers);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -160,7 +165,8 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "--ceres_trust_region=dogleg",
                                   "--ceres_linear_solver",
                                   "dense_normal_cholesky",
-                                  "--sqp_qp_solver=interior_point"},
+                                  "--sqp_qp_solver=interior_point",
+                                  "--shift_multipliers"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -183,6 +189,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.ceres.trust_region, "dogleg");
   EXPECT_EQ(o.ceres.linear_solver, "dense_normal_cholesky");
   EXPECT_EQ(o.sqp_qp_solver, "interior_point");
+  EXPECT_TRUE(o.shift_multipliers);
 }
 
 TEST(ParseAblationFlags, ReadsTheRiskParameters) {
@@ -683,6 +690,21 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
       << error;
   EXPECT_EQ(report.epsilon, 0.95);
   EXPECT_EQ(report.theta, 0.1);
+  // And for the shifted multipliers; shards before the key kept them at
+  // their index.
+  const std::string h1 = TempPath("h1.json");
+  ASSERT_EQ(RunMain(With(args, {"--shift_multipliers", "--shard=1/2",
+                                "--output=" + h1}))
+                .code,
+            0);
+  EXPECT_FALSE(MergeShardFiles({s0, h1}, &report, &error));
+  EXPECT_NE(error.find("shift_multipliers"), std::string::npos) << error;
+  report = AblationReport();
+  report.shift_multipliers = true;
+  ASSERT_TRUE(MergeShardTexts(without({"shift_multipliers"}),
+                              {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_FALSE(report.shift_multipliers);
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -866,6 +888,17 @@ TEST(AblationMain, PassesTheRiskParametersToEveryMethod) {
       EXPECT_GT(differing, 0) << method;
     }
   }
+}
+
+TEST(AblationMain, PassesTheMultiplierShiftToTheController) {
+  // Shifted multipliers start the solves elsewhere, so the run differs once
+  // the risk constraints carry multipliers; the report records the choice.
+  const nlohmann::json a = ShortLearnedRun({});
+  const nlohmann::json b = ShortLearnedRun({"--shift_multipliers"});
+  EXPECT_EQ(a["shift_multipliers"], false);
+  EXPECT_EQ(b["shift_multipliers"], true);
+  EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
+            b["results"][0]["runs_detail"][0]["total_cost"]);
 }
 
 TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {

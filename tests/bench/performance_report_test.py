@@ -195,6 +195,27 @@ class ColdDualActiveSet(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class ShiftedMultipliers(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, other iterates) the warm start's multipliers shifted")
+
+    def test_sets_each_method_against_its_presets_run_with_the_ratio(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (
+            step("dr-ut-mpc/shifted_multipliers", 3.0, mean_ms=2.5, fallback_stages=1.0)
+            + step("vanilla-mpc/shifted_multipliers", 0.5))
+        # raw_run: DR-UT-MPC 4 ms, Vanilla-MPC 1 ms, 3 fallback stages each;
+        # no sqp study runs, so no sqp parts.
+        self.assertIn("(DR-UT / Vanilla 6.00x) | `dr-ut-mpc` 3.00 ms (mean 2.50 ms, 1 fallback stage) "
+                      "against 4.00 ms (mean 4.00 ms, 3 fallback stages); `vanilla-mpc` 0.50 ms "
+                      "(mean 0.50 ms, 3 fallback stages) against 1.00 ms (mean 1.00 ms, 3 fallback "
+                      "stages) | - |", self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class Header(unittest.TestCase):
     def test_names_the_machine_and_the_command_of_the_run(self):
         page = render(raw_run())

@@ -6,7 +6,10 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <memory>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "riskmpc/core/closed_loop.h"
 #include "riskmpc/solvers/methods.h"
@@ -372,6 +375,103 @@ TEST(Methods, RejectsAnUnknownCeresSettingNamingTheField) {
     error.clear();
     EXPECT_EQ(CreateController(spec, &error), nullptr) << field;
     EXPECT_NE(error.find(field), std::string::npos) << error;
+  }
+}
+
+// ceres_al that records the warm start each solve receives and the one it
+// hands back to the controller.
+struct WarmStartLog {
+  std::vector<SolverWarmStart> received, returned;
+};
+WarmStartLog* warm_start_log = nullptr;
+
+class RecordingSolver final : public NlpSolver {
+ public:
+  explicit RecordingSolver(const NlpSolverOptions& options)
+      : inner_(CreateNlpSolver("ceres_al", options, nullptr)) {}
+  std::string name() const override { return "recording_ceres_al"; }
+  SolverSummary Solve(const NlpProblem& problem, double* z,
+                      SolverWarmStart* warm) const override {
+    if (warm_start_log != nullptr) warm_start_log->received.push_back(*warm);
+    const SolverSummary summary = inner_->Solve(problem, z, warm);
+    if (warm_start_log != nullptr) warm_start_log->returned.push_back(*warm);
+    return summary;
+  }
+
+ private:
+  std::unique_ptr<NlpSolver> inner_;
+};
+
+// The multipliers of a K-stage problem with J obstacles, from values laid
+// out as MpcProblem's constraints (J per stage, then 2 lane rows per stage),
+// one stage earlier.
+Eigen::VectorXd OneStageEarlier(const Eigen::VectorXd& v, int K) {
+  const int J = static_cast<int>(v.size()) / K - 2;
+  Eigen::VectorXd out = v;
+  for (int k = 0; k + 1 < K; ++k) {
+    for (int j = 0; j < J; ++j) out[k * J + j] = v[(k + 1) * J + j];
+    for (int i = 0; i < 2; ++i) {
+      out[J * K + 2 * k + i] = v[J * K + 2 * (k + 1) + i];
+    }
+  }
+  return out;
+}
+
+// With shift_multipliers each solve starts from the multipliers the solve
+// before returned, one stage earlier; without, at their own index. Either
+// way the penalty carries over, and a solve the controller did not accept
+// passes nothing on.
+TEST(MpcController, ShiftsTheWarmStartMultipliersByOneStageWhenAsked) {
+  static const bool registered =
+      RegisterNlpSolver("recording_ceres_al", [](const NlpSolverOptions& o) {
+        return std::make_unique<RecordingSolver>(o);
+      });
+  ASSERT_TRUE(registered);
+  const Scenario s = Load("intersection_left_turn");
+  const int K = 10;
+  for (const bool shift : {false, true}) {
+    MpcController::Options o;  // dr-ut-mpc
+    o.solver = "recording_ceres_al";
+    o.window = 5;
+    o.problem.horizon = K;
+    o.shift_multipliers = shift;
+    MpcController controller(o);
+    std::string error;
+    ASSERT_TRUE(controller.Reset(s, &error)) << error;
+    WarmStartLog log;
+    warm_start_log = &log;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    for (int step = 0; step < 60; ++step) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      const Input u = controller.Compute(history, &report);
+      ASSERT_TRUE(u.allFinite());
+      sim.Step(u);
+    }
+    warm_start_log = nullptr;
+    ASSERT_EQ(log.received.size(), log.returned.size());
+    int carried = 0, moved = 0;
+    for (size_t t = 1; t < log.received.size(); ++t) {
+      const SolverWarmStart& in = log.received[t];
+      const SolverWarmStart& before = log.returned[t - 1];
+      if (in.multipliers.size() == 0) continue;  // not accepted, or the first
+      ASSERT_EQ(in.multipliers.size(), before.multipliers.size()) << t;
+      EXPECT_EQ(in.penalty, before.penalty) << t;
+      const Eigen::VectorXd expected =
+          shift ? OneStageEarlier(before.multipliers, K) : before.multipliers;
+      EXPECT_EQ(in.multipliers, expected) << t;
+      ++carried;
+      if (in.multipliers != before.multipliers) ++moved;
+    }
+    // Most stages pass their multipliers on (measured: 59 of 60); shifted,
+    // those of the stages where the crossing car's constraints bind move (9).
+    EXPECT_GE(carried, 40) << shift;
+    if (shift) {
+      EXPECT_GE(moved, 3);
+    } else {
+      EXPECT_EQ(moved, 0);
+    }
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -333,6 +334,96 @@ TEST(MpcProblem, CeresAlAndIpoptAgreeOnAnInstanceWithAnObstacle) {
   EXPECT_TRUE(std::isfinite(c_pen));
 }
 #endif
+
+// A multiplier belongs to its constraint's stage. On the next control stage
+// (the ego one step on by its first control, the forecasts and the corridor
+// one stage on, the plan shifted by one stage, as the controller poses it),
+// constraint k of the new problem is constraint k + 1 of the old one; so
+// shifting the old constraint values must give the new ones at every stage
+// but the last. Two obstacles, with and without the lane rows.
+TEST(MpcProblem, ShiftsConstraintValuesAsTheNextStageShiftsItsConstraints) {
+  std::string error;
+  auto prop = CreatePropagator("ut", PropagatorOptions(), &error);
+  ASSERT_TRUE(prop) << error;
+  auto risk = CreateRiskMeasure("dr_cvar_bound", RiskOptions(), &error);
+  ASSERT_TRUE(risk) << error;
+  for (const bool lanes : {true, false}) {
+    auto in = MakeInstance(true, false);  // the nominal model: deterministic
+    MpcStage& old_stage = in->stage;
+    ObstacleForecast second;
+    for (int k = 0; k <= kHorizon + 1; ++k) {
+      second.means.push_back(ObstacleState(8.0 + 0.3 * k, -1.5, 0, 3.0));
+      StateMatrix c = StateMatrix::Zero();
+      c(0, 0) = c(1, 1) = 0.01 + 0.003 * k;
+      second.covariances.push_back(c);
+    }
+    old_stage.propagation.obstacles.push_back(second);
+    // The forecasts cover one stage more than the horizon, as the next
+    // stage needs.
+    ObstacleForecast& first = old_stage.propagation.obstacles[0];
+    first.means.push_back(ObstacleState(11.0 + 0.1 * (kHorizon + 1), 1, 0, 1));
+    first.covariances.push_back(first.covariances.back());
+
+    MpcProblemOptions o = Options();
+    o.lane_constraints = lanes;
+    MpcProblem old_problem(*prop, *risk, o);
+    ASSERT_TRUE(old_problem.SetStage(old_stage, &error)) << error;
+    const int K = kHorizon, m = old_problem.NumConstraints();
+    ASSERT_EQ(m, 2 * K + (lanes ? 2 * K : 0));
+    Eigen::VectorXd z(2 * K);
+    for (int k = 0; k < K; ++k) {
+      z[2 * k] = 0.3 * std::sin(0.7 * k);            // within the limits
+      z[2 * k + 1] = 0.004 * std::cos(0.5 * k + 1);  // no saturation
+    }
+    Eigen::VectorXd c_old(m);
+    ASSERT_TRUE(old_problem.Evaluate(z.data(), nullptr, nullptr, c_old.data(),
+                                     nullptr));
+
+    MpcStage next = old_stage;
+    next.propagation.x0 = old_problem.last_propagation().stages[1].mean;
+    next.previous_input = old_problem.FirstInput(z.data());
+    for (ObstacleForecast& f : next.propagation.obstacles) {
+      f.means.erase(f.means.begin());
+      f.covariances.erase(f.covariances.begin());
+    }
+    next.reference.erase(next.reference.begin());
+    next.reference.push_back(EgoState(0.5 * (K + 1), 0, 0, 5.0));
+    next.lane_centres.erase(next.lane_centres.begin());
+    next.lane_centres.push_back(Eigen::Vector2d(0.5 * (K + 1), 0));
+    next.lane_normals.erase(next.lane_normals.begin());
+    next.lane_normals.push_back(Eigen::Vector2d(0, 1));
+    MpcProblem new_problem(*prop, *risk, o);
+    ASSERT_TRUE(new_problem.SetStage(next, &error)) << error;
+    Eigen::VectorXd z_next(2 * K);
+    z_next << z.tail(2 * K - 2), z.tail(2);
+    Eigen::VectorXd c_new(m);
+    ASSERT_TRUE(new_problem.Evaluate(z_next.data(), nullptr, nullptr,
+                                     c_new.data(), nullptr));
+
+    Eigen::VectorXd shifted = c_old;
+    old_problem.ShiftConstraintValues(&shifted);
+    // Row i's stage: risk rows are stage-major, two obstacles per stage,
+    // then the lane rows, two per stage.
+    auto stage_of = [&](int i) { return i < 2 * K ? i / 2 : (i - 2 * K) / 2; };
+    double unshifted_gap = 0.0;
+    for (int i = 0; i < m; ++i) {
+      if (stage_of(i) == K - 1) {
+        EXPECT_EQ(shifted[i], c_old[i]) << i;  // the last stage keeps its own
+        continue;
+      }
+      EXPECT_NEAR(shifted[i], c_new[i], 1e-9 * (1.0 + std::abs(c_new[i])))
+          << "row " << i << (lanes ? " with" : " without") << " lane rows";
+      unshifted_gap = std::max(unshifted_gap, std::abs(c_old[i] - c_new[i]));
+    }
+    // The values differ from stage to stage, so the identity would fail.
+    EXPECT_GT(unshifted_gap, 0.1);
+    // Values of another size are not the constraints': left alone.
+    Eigen::VectorXd other = Eigen::VectorXd::LinSpaced(m - 1, 0.0, 1.0);
+    const Eigen::VectorXd before = other;
+    old_problem.ShiftConstraintValues(&other);
+    EXPECT_EQ(other, before);
+  }
+}
 
 TEST(MpcProblem, WarmStartFromTheShiftedSolutionLowersIterations) {
   std::string error;

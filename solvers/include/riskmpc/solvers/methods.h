@@ -61,6 +61,9 @@ struct MethodSpec {
   // "dual_active_set", or "dual_active_set_cold" or "interior_point" for a
   // study (ablation --sqp_qp_solver).
   std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
+  // MpcController::Options::shift_multipliers (off in the presets; ablation
+  // --shift_multipliers for a study).
+  bool shift_multipliers = false;
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the

@@ -65,6 +65,14 @@ class MpcController final : public Controller {
     // this many stages; then the controller brakes. An old open-loop plan
     // ignores what the obstacle did since.
     int fallback_plan_stages = 3;
+    // Shift the constraint multipliers carried from one solve to the next
+    // by one stage, as the plan is: the constraint of stage k at this solve
+    // is the one of stage k + 1 at the solve before (the last stage keeps
+    // its own; the penalty carries over either way). Off by default: the
+    // presets start each solve from the multipliers at the same index, as every
+    // published closed loop does; on for a study (ablation --shift_multipliers,
+    // docs/performance_notes.md).
+    bool shift_multipliers = false;
     PropagatorOptions propagator;
     RiskOptions risk_options;
     NlpSolverOptions solver_options = DefaultSolverOptions();

@@ -68,6 +68,11 @@ class MpcProblem final : public NlpProblem {
   // The constraints are the K x obstacles risk constraints (stage-major)
   // followed, with lane_constraints, by 2K lane-corridor ones.
   int NumRiskConstraints() const { return options_.horizon * num_obstacles(); }
+  // Moves per-constraint values (a solve's multipliers) one stage earlier,
+  // as the controller shifts its plan: stage k gets those of stage k + 1,
+  // the last stage keeps its own. Values of any size but NumConstraints()
+  // are left alone.
+  void ShiftConstraintValues(Eigen::VectorXd* values) const;
   void Bounds(double* lower, double* upper) const override;
   bool Evaluate(const double* z, double* residuals, double* residual_jacobian,
                 double* constraints,
