@@ -447,6 +447,9 @@ void RegisterAll() {
   }
   // The real-time iteration: two SQP steps per control step.
   steps.push_back("dr-ut-mpc@sqp:2");
+  // Vanilla-MPC with the same two, for DR-UT / Vanilla with sqp.
+  steps.push_back("vanilla-mpc@sqp");
+  steps.push_back("vanilla-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
                                  BM_ControlStep, m, CeresSettings(), preset_qp,

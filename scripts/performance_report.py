@@ -193,6 +193,7 @@ def render(raw, args):
     al = dr  # the presets solve with ceres_al
     sq = sm("dr-ut-mpc@sqp")
     rti = sm("dr-ut-mpc@sqp:2")
+    van_sq, van_rti = sm("vanilla-mpc@sqp"), sm("vanilla-mpc@sqp:2")
     # Studies of Ceres' configuration (other iterates than the presets'):
     # the line search backtracking on values alone, the dogleg trust region,
     # the normal equations.
@@ -275,7 +276,10 @@ def render(raw, args):
         f"| `ceres_al` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_al {ms(al)} = {ratio(ip, al)}x | {verdict(ip is not None and al is not None and ip >= 10 * al)} |",
         f"| `ceres_penalty` >= 10x faster per step than `ipopt` | ipopt {ms(ip)} / ceres_penalty {ms(pen)} = {ratio(ip, pen)}x | {verdict(ip is not None and pen is not None and ip >= 10 * pen)} |",
         f"| DR-UT-MPC per step <= 5x Vanilla-MPC | {ms(dr)} / {ms(van)} = {ratio(dr, van)}x | {verdict(dr is not None and van is not None and dr <= 5 * van)} |",
-    ] + [
+    ] + ([
+        f"| (not a target) the same with `sqp` for both, and with the real-time iteration `sqp:2` for both | "
+        f"{ms(sq)} / {ms(van_sq)} = {ratio(sq, van_sq)}x; {ms(rti)} / {ms(van_rti)} = {ratio(rti, van_rti)}x | - |"
+    ] if van_sq is not None and van_rti is not None else []) + [
         f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
         for text, d, v in study if d is not None
     ] + [

@@ -195,6 +195,23 @@ class ColdDualActiveSet(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class VanillaWithSqp(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target) the same with `sqp` for both")
+
+    def test_gives_the_ratio_for_each_sqp_budget(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (step("vanilla-mpc@sqp", 1.0)
+                                           + step("vanilla-mpc@sqp:2", 0.5))
+        # raw_run: DR-UT-MPC@sqp 5 ms, @sqp:2 2 ms.
+        self.assertIn("| 5.00 ms / 1.00 ms = 5.00x; 2.00 ms / 0.50 ms = 4.00x | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class ShiftedMultipliers(unittest.TestCase):
     def study(self, page):
         return row(page, "| (not a target; a study, other iterates) the warm start's multipliers shifted")
