@@ -320,6 +320,19 @@ void CeresToJson(const CeresSettings& ceres, Json* j) {
   (*j)["ceres_linear_solver"] = ceres.linear_solver;
 }
 
+// The run's settings, in the order of the report and of the shard
+// configuration (both write them, and a merge compares the latter).
+void RunSettingsToJson(const AblationReport& report, Json* j) {
+  (*j)["steps"] = report.steps;
+  (*j)["stop_on_collision"] = report.stop_on_collision;
+  (*j)["min_lengthscale"] = report.min_lengthscale;
+  (*j)["epsilon"] = report.epsilon;
+  (*j)["theta"] = report.theta;
+  CeresToJson(report.ceres, j);
+  (*j)["sqp_qp_solver"] = report.sqp_qp_solver;
+  (*j)["shift_multipliers"] = report.shift_multipliers;
+}
+
 // The defaults for keys that files written before them do not have.
 CeresSettings CeresFromJson(const Json& j) {
   const CeresSettings defaults;
@@ -921,14 +934,7 @@ std::string ReportToJson(const AblationReport& report, bool timing) {
   Json j = Json::object();
   j["scenario"] = report.scenario;
   j["seeds"] = report.seeds;
-  j["steps"] = report.steps;
-  j["stop_on_collision"] = report.stop_on_collision;
-  j["min_lengthscale"] = report.min_lengthscale;
-  j["epsilon"] = report.epsilon;
-  j["theta"] = report.theta;
-  CeresToJson(report.ceres, &j);
-  j["sqp_qp_solver"] = report.sqp_qp_solver;
-  j["shift_multipliers"] = report.shift_multipliers;
+  RunSettingsToJson(report, &j);
   j["timing"] = timing;
   Json results = Json::array();
   for (const MethodSummary& s : report.results) {
@@ -1122,14 +1128,7 @@ Json ConfigJson(const AblationReport& report) {
   c["scenario_fingerprint"] = hex;
   c["methods"] = report.methods;
   c["seeds"] = report.seeds;
-  c["steps"] = report.steps;
-  c["stop_on_collision"] = report.stop_on_collision;
-  c["min_lengthscale"] = report.min_lengthscale;
-  c["epsilon"] = report.epsilon;
-  c["theta"] = report.theta;
-  CeresToJson(report.ceres, &c);
-  c["sqp_qp_solver"] = report.sqp_qp_solver;
-  c["shift_multipliers"] = report.shift_multipliers;
+  RunSettingsToJson(report, &c);
   return c;
 }
 

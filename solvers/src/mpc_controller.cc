@@ -36,6 +36,14 @@ std::string Num(double v) {
   return buf;
 }
 
+// Moves per-control values (a plan in the problem's variables, IPOPT's
+// bound multipliers), two per stage, one stage earlier; the last stage
+// keeps its own.
+void ShiftControls(Eigen::VectorXd* v) {
+  const Eigen::Index n = v->size();
+  if (n > 2) v->head(n - 2) = v->tail(n - 2).eval();
+}
+
 bool AllFinite(const Observation& obs) {
   if (!obs.ego.allFinite() || !obs.last_input.allFinite()) return false;
   for (const ObstacleState& o : obs.obstacles) {
@@ -382,17 +390,17 @@ Input MpcController::Compute(const std::vector<Observation>& history,
   // Warm start: the previous plan shifted by one stage.
   Eigen::VectorXd z = Eigen::VectorXd::Zero(2 * K);
   if (z_.size() == 2 * K) {
-    z.head(2 * K - 2) = z_.tail(2 * K - 2);
-    z.tail(2) = z_.tail(2);
+    z = z_;
+    ShiftControls(&z);
   }
   if (warm_.multipliers.size() != problem.NumConstraints()) {
     warm_ = SolverWarmStart();
   } else if (options_.shift_multipliers) {
     problem.ShiftConstraintValues(&warm_.multipliers);
-    // IPOPT's bound multipliers belong to the controls, two per stage.
+    // IPOPT's bound multipliers belong to the controls.
     for (Eigen::VectorXd* b :
          {&warm_.lower_bound_multipliers, &warm_.upper_bound_multipliers}) {
-      if (b->size() == 2 * K) b->head(2 * K - 2) = b->tail(2 * K - 2).eval();
+      if (b->size() == 2 * K) ShiftControls(b);
     }
   }
   const int propagations_before = problem.num_propagations();
