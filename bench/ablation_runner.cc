@@ -325,12 +325,13 @@ void CeresToJson(const CeresSettings& ceres, Json* j) {
 void RunSettingsToJson(const AblationReport& report, Json* j) {
   (*j)["steps"] = report.steps;
   (*j)["stop_on_collision"] = report.stop_on_collision;
-  (*j)["min_lengthscale"] = report.min_lengthscale;
-  (*j)["epsilon"] = report.epsilon;
-  (*j)["theta"] = report.theta;
-  CeresToJson(report.ceres, j);
-  (*j)["sqp_qp_solver"] = report.sqp_qp_solver;
-  (*j)["shift_multipliers"] = report.shift_multipliers;
+  const MethodSettings& m = report.method_settings;
+  (*j)["min_lengthscale"] = m.min_lengthscale;
+  (*j)["epsilon"] = m.epsilon;
+  (*j)["theta"] = m.theta;
+  CeresToJson(m.ceres, j);
+  (*j)["sqp_qp_solver"] = m.sqp_qp_solver;
+  (*j)["shift_multipliers"] = m.shift_multipliers;
 }
 
 // The defaults for keys that files written before them do not have.
@@ -343,6 +344,22 @@ CeresSettings CeresFromJson(const Json& j) {
   ceres.trust_region = j.value("ceres_trust_region", defaults.trust_region);
   ceres.linear_solver = j.value("ceres_linear_solver", defaults.linear_solver);
   return ceres;
+}
+
+// The method settings of a shard configuration; files written before a key
+// existed ran with the value given here.
+MethodSettings MethodSettingsFromJson(const Json& c) {
+  const MethodSettings defaults;
+  MethodSettings m;
+  m.min_lengthscale = c.value("min_lengthscale", defaults.min_lengthscale);
+  m.epsilon = c.value("epsilon", defaults.epsilon);
+  m.theta = c.value("theta", defaults.theta);
+  m.ceres = CeresFromJson(c);
+  // sqp's QPs were solved by the interior-point method before the key.
+  m.sqp_qp_solver = c.value("sqp_qp_solver", "interior_point");
+  m.shift_multipliers =
+      c.value("shift_multipliers", defaults.shift_multipliers);
+  return m;
 }
 
 // What a table's header says of settings other than the presets'.
@@ -363,6 +380,23 @@ std::string DescribeCeres(const CeresSettings& ceres) {
     text += ", Ceres' linear solver " + ceres.linear_solver;
   }
   return text;
+}
+
+// The settings that differ from the presets', for the table's heading.
+std::string DescribeMethodSettings(const MethodSettings& m) {
+  const MethodSettings defaults;
+  std::ostringstream os;
+  if (m.min_lengthscale > 0.0) {
+    os << ", GP lengthscales >= " << m.min_lengthscale;
+  }
+  if (m.epsilon != defaults.epsilon) os << ", epsilon " << m.epsilon;
+  if (m.theta != defaults.theta) os << ", theta " << m.theta;
+  os << DescribeCeres(m.ceres);
+  if (m.sqp_qp_solver != defaults.sqp_qp_solver) {
+    os << ", sqp's QP solver " << m.sqp_qp_solver;
+  }
+  if (m.shift_multipliers) os << ", multipliers shifted by one stage";
+  return os.str();
 }
 
 }  // namespace
@@ -410,19 +444,10 @@ bool AblationOptions::IsValid(std::string* error) const {
     return fail("--jobs must be in 1.." + std::to_string(kMaxJobs) + ", got " +
                 std::to_string(jobs));
   }
-  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
-    return fail("--min_lengthscale must be finite and >= 0, got " +
-                std::to_string(min_lengthscale));
-  }
-  // The risk measures' own checks, one flag at a time so that the message
-  // names it.
-  RiskOptions risk;
-  risk.epsilon = epsilon;
+  // Each field's message begins with its name, which is also its flag's
+  // (the Ceres settings are named "ceres").
   std::string why;
-  if (!risk.IsValid(&why)) return fail("--epsilon: " + why);
-  risk = RiskOptions();
-  risk.theta = theta;
-  if (!risk.IsValid(&why)) return fail("--theta: " + why);
+  if (!method_settings.IsValid(&why)) return fail("--" + why);
   if (steps != -1 && steps < 1) {
     return fail("--steps must be >= 1 (or -1 for the scenario's), got " +
                 std::to_string(steps));
@@ -513,8 +538,10 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (name == "no_timing") o.timing = false;
       if (name == "quiet") o.quiet = true;
       if (name == "stop_on_collision") o.stop_on_collision = true;
-      if (name == "no_ceres_line_search") o.ceres.line_search = false;
-      if (name == "shift_multipliers") o.shift_multipliers = true;
+      if (name == "no_ceres_line_search")
+        o.method_settings.ceres.line_search = false;
+      if (name == "shift_multipliers")
+        o.method_settings.shift_multipliers = true;
       continue;
     }
     if (!kValued.count(name)) {
@@ -551,22 +578,26 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
     } else if (name == "steps") {
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
     } else if (name == "min_lengthscale") {
-      if (!ParseDoubleFlag(name, value, &o.min_lengthscale, err)) return false;
+      if (!ParseDoubleFlag(name, value, &o.method_settings.min_lengthscale,
+                           err))
+        return false;
     } else if (name == "epsilon") {
-      if (!ParseDoubleFlag(name, value, &o.epsilon, err)) return false;
+      if (!ParseDoubleFlag(name, value, &o.method_settings.epsilon, err))
+        return false;
     } else if (name == "theta") {
-      if (!ParseDoubleFlag(name, value, &o.theta, err)) return false;
+      if (!ParseDoubleFlag(name, value, &o.method_settings.theta, err))
+        return false;
     } else if (kCeresNames.count(name)) {
       // The solver options know the names; checked here so that a bad value
       // stops the run before any job starts.
-      CeresSettings ceres = o.ceres;
+      CeresSettings ceres = o.method_settings.ceres;
       ceres.*kCeresNames.at(name) = value;
       std::string why;
       if (!ceres.IsValid(&why)) {
         *err = "--" + name + ": " + why;
         return false;
       }
-      o.ceres = ceres;
+      o.method_settings.ceres = ceres;
     } else if (name == "sqp_qp_solver") {
       NlpSolverOptions solver_options;
       solver_options.sqp_qp_solver = value;
@@ -575,7 +606,7 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
         *err = "--sqp_qp_solver: " + why;
         return false;
       }
-      o.sqp_qp_solver = value;
+      o.method_settings.sqp_qp_solver = value;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
         o.format = AblationFormat::kMarkdown;
@@ -744,12 +775,7 @@ std::unique_ptr<Controller> CreateMethodController(const AblationJob& job,
                                                    std::string* error) {
   MethodSpec spec;
   if (!ParseMethod(job.method, &spec, error)) return nullptr;
-  spec.min_lengthscale = settings.min_lengthscale;
-  spec.epsilon = settings.epsilon;
-  spec.theta = settings.theta;
-  spec.ceres = settings.ceres;
-  spec.sqp_qp_solver = settings.sqp_qp_solver;
-  spec.shift_multipliers = settings.shift_multipliers;
+  spec.settings = settings.method_settings;
   record->propagation = spec.propagation;
   record->risk = spec.risk;
   record->solver = spec.solver;
@@ -986,20 +1012,7 @@ std::string ReportToMarkdown(const AblationReport& report, bool timing) {
   os << " (" << report.seeds.size() << " per method), " << report.steps
      << " steps"
      << (report.stop_on_collision ? ", runs end at a collision" : "");
-  if (report.min_lengthscale > 0.0) {
-    os << ", GP lengthscales >= " << report.min_lengthscale;
-  }
-  if (report.epsilon != AblationOptions().epsilon) {
-    os << ", epsilon " << report.epsilon;
-  }
-  if (report.theta != AblationOptions().theta) {
-    os << ", theta " << report.theta;
-  }
-  os << DescribeCeres(report.ceres);
-  if (report.sqp_qp_solver != AblationOptions().sqp_qp_solver) {
-    os << ", sqp's QP solver " << report.sqp_qp_solver;
-  }
-  if (report.shift_multipliers) os << ", multipliers shifted by one stage";
+  os << DescribeMethodSettings(report.method_settings);
   os << ". Mean ± std over runs; a total cost of \"inf (k/N collided)\" "
      << "means k of N runs collided."
      << (timing ? "" : " Timing fields omitted (written as 0).") << "\n\n";
@@ -1201,15 +1214,7 @@ bool MergeShardTexts(const std::vector<std::string>& texts,
         }
         merged.steps = GetInteger<int>(c, "steps");
         merged.stop_on_collision = c.at("stop_on_collision").get<bool>();
-        merged.min_lengthscale = c.value("min_lengthscale", 0.0);
-        // Shards of the versions before the keys used the presets' values.
-        merged.epsilon = c.value("epsilon", AblationOptions().epsilon);
-        merged.theta = c.value("theta", AblationOptions().theta);
-        merged.ceres = CeresFromJson(c);
-        // Shards of the versions before the key solved sqp's QPs with the
-        // interior-point method.
-        merged.sqp_qp_solver = c.value("sqp_qp_solver", "interior_point");
-        merged.shift_multipliers = c.value("shift_multipliers", false);
+        merged.method_settings = MethodSettingsFromJson(c);
       } else if (c != config) {
         for (auto it = config.begin(); it != config.end(); ++it) {
           if (!c.contains(it.key()) || c.at(it.key()) != it.value()) {
@@ -1378,12 +1383,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   for (int s = 0; s < o.seeds; ++s) report.seeds.push_back(o.first_seed + s);
   report.steps = o.steps > 0 ? o.steps : scenario->steps;
   report.stop_on_collision = o.stop_on_collision;
-  report.min_lengthscale = o.min_lengthscale;
-  report.epsilon = o.epsilon;
-  report.theta = o.theta;
-  report.ceres = o.ceres;
-  report.sqp_qp_solver = o.sqp_qp_solver;
-  report.shift_multipliers = o.shift_multipliers;
+  report.method_settings = o.method_settings;
 
   std::vector<AblationJob> jobs = MakeJobs(o);
   if (o.sharded()) jobs = ShardJobs(jobs, o.shard_index, o.shard_count);
@@ -1391,12 +1391,7 @@ int AblationMain(const std::vector<std::string>& args, std::ostream& out,
   RunSettings settings;
   settings.steps = report.steps;
   settings.stop_on_collision = o.stop_on_collision;
-  settings.min_lengthscale = o.min_lengthscale;
-  settings.epsilon = o.epsilon;
-  settings.theta = o.theta;
-  settings.ceres = o.ceres;
-  settings.sqp_qp_solver = o.sqp_qp_solver;
-  settings.shift_multipliers = o.shift_multipliers;
+  settings.method_settings = o.method_settings;
   settings.trajectories = o.trajectories;
 
   const auto start = std::chrono::steady_clock::now();

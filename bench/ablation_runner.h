@@ -43,25 +43,10 @@ struct AblationOptions {
   int jobs = 1;             // worker threads, >= 1
   int steps = -1;           // closed-loop steps; -1: the scenario's
   bool stop_on_collision = false;  // end a run at its first collision
-  // Floor on the lengthscales the learned GPs (ego residual and obstacles)
-  // may choose, in standardised input units; 0: none (the presets).
-  double min_lengthscale = 0.0;
-  // The risk measures' confidence level and Wasserstein radius
-  // (RiskOptions; docs/risk.md) for every method: the presets' by default,
-  // --epsilon and --theta for a study.
-  double epsilon = MethodSpec().epsilon;
-  double theta = MethodSpec().theta;
-  // Ceres' configuration in ceres_al and ceres_penalty; the defaults are
-  // the presets' (--no_ceres_line_search, --ceres_line_search_interpolation,
-  // --ceres_trust_region, --ceres_linear_solver change it for a study).
-  CeresSettings ceres;
-  // sqp's QP solver: "dual_active_set" (the presets'), or for a study
-  // (--sqp_qp_solver) "dual_active_set_cold" (no warm start) or
-  // "interior_point" (the QP of the versions before the dual active set).
-  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
-  // Each solve's multipliers shifted by one stage for the next one
-  // (--shift_multipliers, a study; MpcController::Options).
-  bool shift_multipliers = false;
+  // What every method of the run gets beside its name: the presets' by
+  // default; --epsilon, --theta, --min_lengthscale, the --ceres_* flags,
+  // --sqp_qp_solver and --shift_multipliers change it for a study.
+  MethodSettings method_settings;
   AblationFormat format = AblationFormat::kMarkdown;
   std::string output;        // file to write; empty: standard output
   std::string trajectories;  // directory for per-run JSON lines; empty: none
@@ -127,12 +112,7 @@ using JobControllerFactory = std::function<std::unique_ptr<Controller>(
 struct RunSettings {
   int steps = -1;
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;           // AblationOptions::min_lengthscale
-  double epsilon = MethodSpec().epsilon;  // AblationOptions::epsilon
-  double theta = MethodSpec().theta;      // AblationOptions::theta
-  CeresSettings ceres;                    // AblationOptions::ceres
-  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
-  bool shift_multipliers = false;  // AblationOptions::shift_multipliers
+  MethodSettings method_settings;  // AblationOptions::method_settings
   std::string trajectories;        // directory, or empty
   // Empty: ParseMethod and CreateController of solvers/methods.h.
   JobControllerFactory controller_factory;
@@ -200,12 +180,7 @@ struct AblationReport {
   std::vector<uint64_t> seeds;
   int steps = 0;  // closed-loop steps requested
   bool stop_on_collision = false;
-  double min_lengthscale = 0.0;           // of the learned GPs; 0: none
-  double epsilon = MethodSpec().epsilon;  // of every method's risk measure
-  double theta = MethodSpec().theta;
-  CeresSettings ceres;  // AblationOptions::ceres
-  std::string sqp_qp_solver = NlpSolverOptions().sqp_qp_solver;
-  bool shift_multipliers = false;  // AblationOptions::shift_multipliers
+  MethodSettings method_settings;  // AblationOptions::method_settings
   // False when the records hold no timings (shards written with
   // --no_timing): timing fields are then written as zero.
   bool timing = true;

@@ -266,16 +266,13 @@ void BM_Propagate(benchmark::State& state, std::string propagation) {
 constexpr int kTimedSteps = 150;
 
 void BM_ControlStep(benchmark::State& state, std::string method,
-                    CeresSettings ceres, std::string sqp_qp_solver,
-                    bool shift_multipliers) {
+                    MethodSettings settings) {
   std::string error;
   auto scenario = LoadScenario("intersection_left_turn", &error);
   if (!scenario) Die(error);
   MethodSpec spec;
   if (!ParseMethod(method, &spec, &error)) Die(error);
-  spec.ceres = ceres;
-  spec.sqp_qp_solver = sqp_qp_solver;
-  spec.shift_multipliers = shift_multipliers;
+  spec.settings = settings;
   const int warmup = 60;
   std::vector<double> step_ms;
   int fallbacks = 0;
@@ -452,16 +449,17 @@ void RegisterAll() {
   steps.push_back("vanilla-mpc@sqp:2");
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
-                                 BM_ControlStep, m, CeresSettings(), preset_qp,
-                                 false)
+                                 BM_ControlStep, m, MethodSettings())
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }
   for (const std::string m : {"dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
     for (const auto& [suffix, qp_solver] : qp_studies) {
+      MethodSettings settings;
+      settings.sqp_qp_solver = qp_solver;
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          CeresSettings(), qp_solver, false)
+          settings)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
@@ -479,21 +477,25 @@ void RegisterAll() {
        WithCeres(&CeresSettings::trust_region, "dogleg")},
       {"dense_normal_cholesky", normal_equations}};
   for (const auto& [suffix, ceres] : studies) {
+    MethodSettings settings;
+    settings.ceres = ceres;
     for (const std::string m : {"vanilla-mpc", "dr-ut-mpc"}) {
       benchmark::RegisterBenchmark(
           ("BM_ControlStep/" + m + "/" + suffix).c_str(), BM_ControlStep, m,
-          ceres, preset_qp, false)
+          settings)
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
   }
   // A study (other iterates): the warm start's multipliers shifted by one
   // stage with the plan.
+  MethodSettings shifted;
+  shifted.shift_multipliers = true;
   for (const std::string m :
        {"vanilla-mpc", "dr-ut-mpc", "dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2"}) {
     benchmark::RegisterBenchmark(
         ("BM_ControlStep/" + m + "/shifted_multipliers").c_str(),
-        BM_ControlStep, m, CeresSettings(), preset_qp, true)
+        BM_ControlStep, m, shifted)
         ->Unit(benchmark::kMillisecond)
         ->Iterations(1);
   }

@@ -1,6 +1,7 @@
 #include "riskmpc/solvers/methods.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "riskmpc/core/path_follower.h"
@@ -168,6 +169,31 @@ bool CeresSettings::IsValid(std::string* error) const {
   return options.IsValid(error);
 }
 
+bool MethodSettings::IsValid(std::string* error) const {
+  auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  // The risk measures' own checks, one field at a time so that the message
+  // names it.
+  RiskOptions risk;
+  risk.epsilon = epsilon;
+  std::string why;
+  if (!risk.IsValid(&why)) return fail("epsilon: " + why);
+  risk = RiskOptions();
+  risk.theta = theta;
+  if (!risk.IsValid(&why)) return fail("theta: " + why);
+  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
+    return fail("min_lengthscale must be finite and >= 0, got " +
+                std::to_string(min_lengthscale));
+  }
+  if (!ceres.IsValid(&why)) return fail("ceres: " + why);
+  NlpSolverOptions solver_options;
+  solver_options.sqp_qp_solver = sqp_qp_solver;
+  if (!solver_options.IsValid(&why)) return fail("sqp_qp_solver: " + why);
+  return true;
+}
+
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
                                              std::string* error) {
   if (spec.name == "path-follower") return std::make_unique<PathFollower>();
@@ -179,14 +205,15 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.solver_options.max_iterations = spec.max_iterations > 0
                                         ? spec.max_iterations
                                         : StageIterationBudget(spec.solver);
-  spec.ceres.ApplyTo(&o.solver_options);
-  o.solver_options.sqp_qp_solver = spec.sqp_qp_solver;
-  o.shift_multipliers = spec.shift_multipliers;
+  const MethodSettings& settings = spec.settings;
+  settings.ceres.ApplyTo(&o.solver_options);
+  o.solver_options.sqp_qp_solver = settings.sqp_qp_solver;
+  o.shift_multipliers = settings.shift_multipliers;
   o.learning = spec.learning;
-  o.ego_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
-  o.obstacle_gp.hyperparameter_fit.min_lengthscale = spec.min_lengthscale;
-  o.risk_options.epsilon = spec.epsilon;
-  o.risk_options.theta = spec.theta;
+  o.ego_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
+  o.obstacle_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
+  o.risk_options.epsilon = settings.epsilon;
+  o.risk_options.theta = settings.theta;
   if (!o.IsValid(error)) return nullptr;
   return std::make_unique<MpcController>(o);
 }

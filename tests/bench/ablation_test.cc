@@ -112,31 +112,33 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_FALSE(o.sharded());
   EXPECT_FALSE(o.merging());
   EXPECT_TRUE(o.timing);
-  EXPECT_EQ(o.min_lengthscale, 0.0);
+  EXPECT_EQ(o.method_settings.min_lengthscale, 0.0);
   // The risk measures' parameters of the presets.
-  EXPECT_EQ(o.epsilon, 0.95);
-  EXPECT_EQ(o.epsilon, MethodSpec().epsilon);
-  EXPECT_EQ(o.theta, 0.1);
-  EXPECT_EQ(o.theta, MethodSpec().theta);
+  EXPECT_EQ(o.method_settings.epsilon, 0.95);
+  EXPECT_EQ(o.method_settings.epsilon, MethodSettings().epsilon);
+  EXPECT_EQ(o.method_settings.theta, 0.1);
+  EXPECT_EQ(o.method_settings.theta, MethodSettings().theta);
   // Ceres as the presets configure it.
-  EXPECT_TRUE(o.ceres.line_search);
-  EXPECT_EQ(o.ceres.line_search_interpolation, "cubic");
-  EXPECT_EQ(o.ceres.trust_region, "levenberg_marquardt");
-  EXPECT_EQ(o.ceres.linear_solver, "dense_qr");
+  EXPECT_TRUE(o.method_settings.ceres.line_search);
+  EXPECT_EQ(o.method_settings.ceres.line_search_interpolation, "cubic");
+  EXPECT_EQ(o.method_settings.ceres.trust_region, "levenberg_marquardt");
+  EXPECT_EQ(o.method_settings.ceres.linear_solver, "dense_qr");
   NlpSolverOptions solver_defaults, from_flags;
-  o.ceres.ApplyTo(&from_flags);
+  o.method_settings.ceres.ApplyTo(&from_flags);
   EXPECT_EQ(from_flags.trust_region, solver_defaults.trust_region);
   EXPECT_EQ(from_flags.linear_solver, solver_defaults.linear_solver);
   EXPECT_EQ(from_flags.ceres_line_search_interpolation,
             solver_defaults.ceres_line_search_interpolation);
   // sqp's QP solver as the presets and the solver options choose it.
-  EXPECT_EQ(o.sqp_qp_solver, "dual_active_set");
-  EXPECT_EQ(o.sqp_qp_solver, solver_defaults.sqp_qp_solver);
-  EXPECT_EQ(o.sqp_qp_solver, MethodSpec().sqp_qp_solver);
+  EXPECT_EQ(o.method_settings.sqp_qp_solver, "dual_active_set");
+  EXPECT_EQ(o.method_settings.sqp_qp_solver, solver_defaults.sqp_qp_solver);
+  EXPECT_EQ(o.method_settings.sqp_qp_solver, MethodSettings().sqp_qp_solver);
   // The multipliers at their own index, as the presets carry them.
-  EXPECT_FALSE(o.shift_multipliers);
-  EXPECT_EQ(o.shift_multipliers, MethodSpec().shift_multipliers);
-  EXPECT_EQ(o.shift_multipliers, MpcController::Options().shift_multipliers);
+  EXPECT_FALSE(o.method_settings.shift_multipliers);
+  EXPECT_EQ(o.method_settings.shift_multipliers,
+            MethodSettings().shift_multipliers);
+  EXPECT_EQ(o.method_settings.shift_multipliers,
+            MpcController::Options().shift_multipliers);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -183,13 +185,13 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_FALSE(o.timing);
   EXPECT_TRUE(o.stop_on_collision);
   EXPECT_TRUE(o.quiet);
-  EXPECT_EQ(o.min_lengthscale, 0.5);
-  EXPECT_FALSE(o.ceres.line_search);
-  EXPECT_EQ(o.ceres.line_search_interpolation, "bisection");
-  EXPECT_EQ(o.ceres.trust_region, "dogleg");
-  EXPECT_EQ(o.ceres.linear_solver, "dense_normal_cholesky");
-  EXPECT_EQ(o.sqp_qp_solver, "interior_point");
-  EXPECT_TRUE(o.shift_multipliers);
+  EXPECT_EQ(o.method_settings.min_lengthscale, 0.5);
+  EXPECT_FALSE(o.method_settings.ceres.line_search);
+  EXPECT_EQ(o.method_settings.ceres.line_search_interpolation, "bisection");
+  EXPECT_EQ(o.method_settings.ceres.trust_region, "dogleg");
+  EXPECT_EQ(o.method_settings.ceres.linear_solver, "dense_normal_cholesky");
+  EXPECT_EQ(o.method_settings.sqp_qp_solver, "interior_point");
+  EXPECT_TRUE(o.method_settings.shift_multipliers);
 }
 
 TEST(ParseAblationFlags, ReadsTheRiskParameters) {
@@ -197,10 +199,10 @@ TEST(ParseAblationFlags, ReadsTheRiskParameters) {
   std::string error;
   ASSERT_TRUE(ParseAblationFlags({"--epsilon=0.9", "--theta", "2"}, &o, &error))
       << error;
-  EXPECT_EQ(o.epsilon, 0.9);
-  EXPECT_EQ(o.theta, 2.0);
+  EXPECT_EQ(o.method_settings.epsilon, 0.9);
+  EXPECT_EQ(o.method_settings.theta, 2.0);
   ASSERT_TRUE(ParseAblationFlags({"--theta=0"}, &o, &error)) << error;
-  EXPECT_EQ(o.theta, 0.0);  // the measures' nominal case
+  EXPECT_EQ(o.method_settings.theta, 0.0);  // the measures' nominal case
 }
 
 TEST(ParseAblationFlags, AcceptsEveryQpSolverOfSqp) {
@@ -211,7 +213,7 @@ TEST(ParseAblationFlags, AcceptsEveryQpSolverOfSqp) {
     ASSERT_TRUE(
         ParseAblationFlags({std::string("--sqp_qp_solver=") + qp}, &o, &error))
         << qp << ": " << error;
-    EXPECT_EQ(o.sqp_qp_solver, qp);
+    EXPECT_EQ(o.method_settings.sqp_qp_solver, qp);
   }
 }
 
@@ -464,15 +466,40 @@ TEST(ReportToMarkdown, NamesCeresSettingsOtherThanThePresets) {
   AblationReport report = HandReport();
   const std::string presets = ReportToMarkdown(report, true);
   EXPECT_EQ(presets.find("Ceres"), std::string::npos) << presets;
-  report.ceres.line_search_interpolation = "bisection";
-  report.ceres.trust_region = "dogleg";
-  report.ceres.linear_solver = "dense_normal_cholesky";
+  report.method_settings.ceres.line_search_interpolation = "bisection";
+  report.method_settings.ceres.trust_region = "dogleg";
+  report.method_settings.ceres.linear_solver = "dense_normal_cholesky";
   const std::string study = ReportToMarkdown(report, true);
   for (const char* phrase : {"Ceres' line search with bisection interpolation",
                              "Ceres' trust region dogleg",
                              "Ceres' linear solver dense_normal_cholesky"}) {
     EXPECT_NE(study.find(phrase), std::string::npos) << phrase << "\n" << study;
   }
+}
+
+TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
+  AblationReport report = HandReport();
+  const std::string presets = ReportToMarkdown(report, true);
+  const std::string heading_end = ". Mean ± std over runs";
+  const std::string presets_heading =
+      presets.substr(0, presets.find(heading_end));
+  const std::vector<std::string> phrases = {
+      ", GP lengthscales >= 0.5", ", epsilon 0.9", ", theta 2",
+      ", sqp's QP solver interior_point", ", multipliers shifted by one stage"};
+  for (const std::string& phrase : phrases) {
+    EXPECT_EQ(presets.find(phrase), std::string::npos) << phrase;
+  }
+  MethodSettings& m = report.method_settings;
+  m.min_lengthscale = 0.5;
+  m.epsilon = 0.9;
+  m.theta = 2.0;
+  m.sqp_qp_solver = "interior_point";
+  m.shift_multipliers = true;
+  const std::string study = ReportToMarkdown(report, true);
+  // In this order, right after the presets' heading, and nowhere else.
+  std::string expected = presets_heading;
+  for (const std::string& phrase : phrases) expected += phrase;
+  EXPECT_EQ(study.substr(0, study.find(heading_end)), expected);
 }
 
 TEST(ReportToCsv, WritesAHeaderAndOneRowPerMethod) {
@@ -646,8 +673,9 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   EXPECT_FALSE(MergeShardFiles({s0, c1}, &report, &error));
   EXPECT_NE(error.find("ceres_linear_solver"), std::string::npos) << error;
   ASSERT_TRUE(MergeShardFiles({c0, c1}, &report, &error)) << error;
-  EXPECT_EQ(report.ceres.linear_solver, "dense_normal_cholesky");
-  EXPECT_EQ(report.ceres.trust_region, "levenberg_marquardt");
+  EXPECT_EQ(report.method_settings.ceres.linear_solver,
+            "dense_normal_cholesky");
+  EXPECT_EQ(report.method_settings.ceres.trust_region, "levenberg_marquardt");
   // The same for sqp's QP solver; shards written before the key solved
   // with the interior-point QP.
   const std::string q1 = TempPath("q1.json");
@@ -672,9 +700,9 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   ASSERT_TRUE(MergeShardTexts(without({"sqp_qp_solver"}),
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
-  EXPECT_EQ(report.sqp_qp_solver, "interior_point");
+  EXPECT_EQ(report.method_settings.sqp_qp_solver, "interior_point");
   ASSERT_TRUE(MergeShardFiles({s0, s1}, &report, &error)) << error;
-  EXPECT_EQ(report.sqp_qp_solver, "dual_active_set");
+  EXPECT_EQ(report.method_settings.sqp_qp_solver, "dual_active_set");
   // The same for the risk parameters; shards written before their keys
   // used the presets' values.
   const std::string t1 = TempPath("t1.json");
@@ -688,8 +716,8 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   ASSERT_TRUE(MergeShardTexts(without({"epsilon", "theta"}),
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
-  EXPECT_EQ(report.epsilon, 0.95);
-  EXPECT_EQ(report.theta, 0.1);
+  EXPECT_EQ(report.method_settings.epsilon, 0.95);
+  EXPECT_EQ(report.method_settings.theta, 0.1);
   // And for the shifted multipliers; shards before the key kept them at
   // their index.
   const std::string h1 = TempPath("h1.json");
@@ -700,11 +728,11 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
   EXPECT_FALSE(MergeShardFiles({s0, h1}, &report, &error));
   EXPECT_NE(error.find("shift_multipliers"), std::string::npos) << error;
   report = AblationReport();
-  report.shift_multipliers = true;
+  report.method_settings.shift_multipliers = true;
   ASSERT_TRUE(MergeShardTexts(without({"shift_multipliers"}),
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
-  EXPECT_FALSE(report.shift_multipliers);
+  EXPECT_FALSE(report.method_settings.shift_multipliers);
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;

@@ -327,7 +327,7 @@ TEST(Methods, CountsTheEvaluationsWithSensitivitiesOfEachStage) {
   for (const std::string interpolation : {"cubic", "bisection"}) {
     MethodSpec spec;
     ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
-    spec.ceres.line_search_interpolation = interpolation;
+    spec.settings.ceres.line_search_interpolation = interpolation;
     auto controller = CreateController(spec, &error);
     ASSERT_NE(controller, nullptr) << error;
     ASSERT_TRUE(controller->Reset(s, &error)) << error;
@@ -369,12 +369,48 @@ TEST(Methods, RejectsAnUnknownCeresSettingNamingTheField) {
     MethodSpec spec;
     std::string error;
     ASSERT_TRUE(ParseMethod("dr-ut-mpc", &spec, &error)) << error;
-    change(&spec.ceres);
-    EXPECT_FALSE(spec.ceres.IsValid(&error));
+    change(&spec.settings.ceres);
+    EXPECT_FALSE(spec.settings.ceres.IsValid(&error));
     EXPECT_NE(error.find(field), std::string::npos) << error;
     error.clear();
     EXPECT_EQ(CreateController(spec, &error), nullptr) << field;
     EXPECT_NE(error.find(field), std::string::npos) << error;
+  }
+}
+
+TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
+  const std::vector<
+      std::pair<std::function<void(MethodSettings*)>, std::string>>
+      cases = {{[](MethodSettings* m) { m->epsilon = 1.0; }, "epsilon: "},
+               {[](MethodSettings* m) { m->epsilon = NAN; }, "epsilon: "},
+               {[](MethodSettings* m) { m->theta = -0.5; }, "theta: "},
+               {[](MethodSettings* m) { m->min_lengthscale = -1.0; },
+                "min_lengthscale "},
+               {[](MethodSettings* m) { m->min_lengthscale = INFINITY; },
+                "min_lengthscale "},
+               {[](MethodSettings* m) { m->ceres.trust_region = "newton"; },
+                "ceres: "},
+               {[](MethodSettings* m) { m->sqp_qp_solver = "simplex"; },
+                "sqp_qp_solver: "}};
+  std::string error;
+  EXPECT_TRUE(MethodSettings().IsValid(&error)) << error;
+  MethodSettings study;  // every field away from its default, all valid
+  study.epsilon = 0.9;
+  study.theta = 0.0;
+  study.min_lengthscale = 1.0;
+  study.ceres.linear_solver = "dense_normal_cholesky";
+  study.sqp_qp_solver = "interior_point";
+  study.shift_multipliers = true;
+  EXPECT_TRUE(study.IsValid(&error)) << error;
+  for (const auto& [change, prefix] : cases) {
+    MethodSpec spec;
+    ASSERT_TRUE(ParseMethod("dr-ut-mpc@sqp", &spec, &error)) << error;
+    change(&spec.settings);
+    error.clear();
+    EXPECT_FALSE(spec.settings.IsValid(&error)) << prefix;
+    EXPECT_EQ(error.rfind(prefix, 0), 0u) << error;
+    // The controller refuses the same settings.
+    EXPECT_EQ(CreateController(spec, &error), nullptr) << prefix;
   }
 }
 

@@ -8,6 +8,7 @@
 //   riskmpc::MethodSpec spec;
 //   std::string error;
 //   if (!riskmpc::ParseMethod("dr-ut-mpc", &spec, &error)) { ... }
+//   spec.settings.theta = 0.5;  // a study's Wasserstein radius
 //   std::unique_ptr<riskmpc::Controller> c =
 //       riskmpc::CreateController(spec, &error);
 #ifndef RISKMPC_SOLVERS_METHODS_H_
@@ -42,15 +43,13 @@ struct CeresSettings {
   bool IsValid(std::string* error) const;
 };
 
-struct MethodSpec {
-  std::string name;         // as given: preset name or the combination
-  std::string propagation;  // "ut", "linearization", "montecarlo", ...
-  std::string risk;         // "mean", "cvar_moment", "dr_cvar_bound", ...
-  std::string solver;       // "ceres_penalty", "ceres_al", "ipopt", ...
-  // Solver iterations per control step; 0: the solver's default budget (6
-  // for sqp, NlpSolverOptions::max_iterations of the closed loop otherwise).
-  int max_iterations = 0;
-  bool learning = true;  // GP models (false: nominal model only)
+// What a study may change for every method of a run, beside the method's
+// name: one field per ablation flag (docs/ablation.md), carried by the
+// ablation's options, its report and its shard files as one value. The
+// defaults are the presets'.
+struct MethodSettings {
+  // The risk measures' confidence level and Wasserstein radius
+  // (RiskOptions; docs/risk.md).
   double epsilon = 0.95;
   double theta = 0.1;
   // Floor on the lengthscales of the learned GPs (ego residual and
@@ -64,6 +63,24 @@ struct MethodSpec {
   // MpcController::Options::shift_multipliers (off in the presets; ablation
   // --shift_multipliers for a study).
   bool shift_multipliers = false;
+
+  // False for a value out of range or a name the solvers do not know, with
+  // a message that begins with the field's name ("epsilon: ...").
+  bool IsValid(std::string* error) const;
+};
+
+struct MethodSpec {
+  std::string name;         // as given: preset name or the combination
+  std::string propagation;  // "ut", "linearization", "montecarlo", ...
+  std::string risk;         // "mean", "cvar_moment", "dr_cvar_bound", ...
+  std::string solver;       // "ceres_penalty", "ceres_al", "ipopt", ...
+  // Solver iterations per control step; 0: the solver's default budget (6
+  // for sqp, NlpSolverOptions::max_iterations of the closed loop otherwise).
+  int max_iterations = 0;
+  bool learning = true;  // GP models (false: nominal model only)
+  // The presets' unless a study sets them; ParseMethod leaves them at the
+  // defaults.
+  MethodSettings settings;
 };
 
 // Accepts a preset name, "preset@solver" or "propagation/risk/solver", the
