@@ -74,6 +74,16 @@ if(BUILD_TESTING)
                          SKIP_RETURN_CODE 77)
   endif()
 
+  # Tutorial 4, the comparison of two settings: the same seeds at two radii,
+  # paired by scripts/compare_ablations.py.
+  if(BUILD_BENCHMARKS)
+    add_test(NAME docs_compare_settings
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples/compare_settings_test.sh
+                     $<TARGET_FILE:ablation> ${PROJECT_SOURCE_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/compare-test)
+    set_tests_properties(docs_compare_settings PROPERTIES LABELS docs)
+  endif()
+
   # Tutorial 5: install this build into a temporary prefix, then configure,
   # build and run the consumer project against it.
   add_test(NAME docs_consumer_project
