@@ -599,13 +599,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       }
       o.method_settings.ceres = ceres;
     } else if (name == "sqp_qp_solver") {
-      NlpSolverOptions solver_options;
-      solver_options.sqp_qp_solver = value;
-      std::string why;
-      if (!solver_options.IsValid(&why)) {
-        *err = "--sqp_qp_solver: " + why;
-        return false;
-      }
+      // Checked with the other method settings by IsValid below, whose
+      // message names the flag.
       o.method_settings.sqp_qp_solver = value;
     } else if (name == "format") {
       if (value == "markdown" || value == "md") {
