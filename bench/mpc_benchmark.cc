@@ -447,6 +447,13 @@ void RegisterAll() {
   // Vanilla-MPC with the same two, for DR-UT / Vanilla with sqp.
   steps.push_back("vanilla-mpc@sqp");
   steps.push_back("vanilla-mpc@sqp:2");
+  // A study (other iterates): ceres_al with smaller budgets per stage than
+  // the presets' 20, for both methods (docs/results.md, "Iteration
+  // budgets").
+  for (const std::string budget : {"10", "5"}) {
+    steps.push_back("dr-ut-mpc@ceres_al:" + budget);
+    steps.push_back("vanilla-mpc@ceres_al:" + budget);
+  }
   for (const std::string& m : steps) {
     benchmark::RegisterBenchmark(("BM_ControlStep/" + m).c_str(),
                                  BM_ControlStep, m, MethodSettings())

@@ -15,6 +15,11 @@ scenario) present on one side only is left out and counted.
         --other study/cholesky_intersection_left_turn.json \\
         [--base_name qr --other_name cholesky] [--format markdown|json]
 
+Two methods of other names (a preset against the same preset with another
+solver or budget, `dr-ut-mpc` against `dr-ut-mpc@ceres_al:10`) are paired by
+seed with --base_method and --other_method: each side keeps that method's
+runs only, and the row is named "base_method / other_method".
+
 Each file is the output of `build/bench/ablation --format=json`.
 """
 import argparse
@@ -33,15 +38,22 @@ def sign_test(a, b):
     return min(1.0, 2.0 * tail)
 
 
-def load_runs(paths):
-    """{(method, seed, scenario): run record} of the given ablation files."""
+def load_runs(paths, method=None, label=None):
+    """{(method, seed, scenario): run record} of the given ablation files.
+
+    With `method`, only that method's runs, keyed under `label` instead of
+    their method's name (so that two methods can be paired by seed).
+    """
     runs = {}
     for path in paths:
         with open(path) as f:
             report = json.load(f)
         for summary in report["results"]:
             for run in summary["runs_detail"]:
-                key = (run["method"], run["seed"], report["scenario"])
+                if method is not None and run["method"] != method:
+                    continue
+                name = run["method"] if method is None else label
+                key = (name, run["seed"], report["scenario"])
                 if key in runs:
                     raise ValueError(f"{path}: {key} is in another file too")
                 runs[key] = run
@@ -112,9 +124,18 @@ def main():
     parser.add_argument("--base_name", default="base")
     parser.add_argument("--other_name", default="other")
     parser.add_argument("--format", choices=("markdown", "json"), default="markdown")
+    parser.add_argument("--base_method", help="pair this method of --base ...")
+    parser.add_argument("--other_method", help="... with this method of --other, by seed")
     args = parser.parse_args()
+    if (args.base_method is None) != (args.other_method is None):
+        print("compare_ablations: --base_method and --other_method go together", file=sys.stderr)
+        return 2
+    label = None
+    if args.base_method is not None:
+        label = f"{args.base_method} / {args.other_method}"
     try:
-        base, other = load_runs(args.base), load_runs(args.other)
+        base = load_runs(args.base, args.base_method, label)
+        other = load_runs(args.other, args.other_method, label)
     except (OSError, ValueError, KeyError) as e:
         print(f"compare_ablations: {e}", file=sys.stderr)
         return 2

@@ -247,6 +247,15 @@ def render(raw, args):
         return f"`{name}` {part(pair[0])} against {part(pair[1])}"
     shift_rows = [r for r in (shift_part(n) for n in ("dr-ut-mpc", "vanilla-mpc", "dr-ut-mpc@sqp", "dr-ut-mpc@sqp:2")) if r]
     shift_dr, shift_van = sm("dr-ut-mpc/shifted_multipliers"), sm("vanilla-mpc/shifted_multipliers")
+    # A study (other iterates): ceres_al with smaller budgets per stage than
+    # the presets' 20, for both methods; each with its ratio and IPOPT's.
+    def budget_part(b):
+        d, v = sm(f"dr-ut-mpc@ceres_al:{b}"), sm(f"vanilla-mpc@ceres_al:{b}")
+        if d is None or v is None:
+            return None
+        return (f"{b} iterations: DR-UT-MPC {ms(d)} ({verdict(d <= 5000)} at 5 ms), Vanilla-MPC {ms(v)}, "
+                f"DR-UT / Vanilla {ratio(d, v)}x, ipopt / DR-UT-MPC {ratio(ip, d)}x")
+    budget_rows = [r for r in (budget_part(b) for b in (10, 5)) if r]
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -279,7 +288,10 @@ def render(raw, args):
     ] + ([
         f"| (not a target) the same with `sqp` for both, and with the real-time iteration `sqp:2` for both | "
         f"{ms(sq)} / {ms(van_sq)} = {ratio(sq, van_sq)}x; {ms(rti)} / {ms(van_rti)} = {ratio(rti, van_rti)}x | - |"
-    ] if van_sq is not None and van_rti is not None else []) + [
+    ] if van_sq is not None and van_rti is not None else []) + ([
+        "| (not a target; a study, other iterates) `ceres_al` with a smaller iteration budget per stage than "
+        "the presets' 20 | " + "; ".join(budget_rows) + " | - |"
+    ] if budget_rows else []) + [
         f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
         for text, d, v in study if d is not None
     ] + [

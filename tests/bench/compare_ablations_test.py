@@ -109,6 +109,30 @@ class Compare(unittest.TestCase):
         self.assertEqual(js.returncode, 0, js.stderr)
         self.assertEqual(json.loads(js.stdout)["unpaired"], 2)
 
+    def test_pairs_two_named_methods_by_seed(self):
+        # m1 of a against m2 of b: seeds 0 and 2 are in both.
+        rows, unpaired = compare_ablations.compare(
+            compare_ablations.load_runs([self.a], "m1", "m1 / m2"),
+            compare_ablations.load_runs([self.b], "m2", "m1 / m2"))
+        self.assertEqual([r["method"] for r in rows], ["m1 / m2", "all"])
+        pair = rows[0]
+        self.assertEqual(pair["runs"], 2)
+        self.assertEqual(pair["collisions"], [1, 0])
+        self.assertEqual(pair["discordant"], [1, 0])
+        self.assertEqual(pair["mean_cost_clean"], [30.0, 9.0])
+        self.assertEqual(pair["fallback_stages"], [5, 1])
+        # Seeds 1 and 3 of a's m1 have no partner.
+        self.assertEqual(unpaired, 2)
+        md = self.run_script("--base", self.a, "--other", self.b,
+                             "--base_method", "m1", "--other_method", "m2")
+        self.assertEqual(md.returncode, 0, md.stderr)
+        self.assertIn("| m1 / m2 | 2 | 1 / 0 | 1 / 0 | 1.000 | 30 / 9 (1 runs) | 5 / 1 |",
+                      md.stdout)
+        alone = self.run_script("--base", self.a, "--other", self.b,
+                                "--base_method", "m1")
+        self.assertEqual(alone.returncode, 2)
+        self.assertIn("go together", alone.stderr)
+
     def test_rejects_a_run_in_two_files_of_one_side_and_missing_files(self):
         dup = self.run_script("--base", self.a, self.a, "--other", self.b)
         self.assertEqual(dup.returncode, 2)

@@ -212,6 +212,33 @@ class VanillaWithSqp(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class SmallerCeresBudgets(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, other iterates) `ceres_al` with a smaller")
+
+    def test_gives_each_budgets_step_and_ratios(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (
+            step("dr-ut-mpc@ceres_al:10", 8.0) + step("vanilla-mpc@ceres_al:10", 2.0)
+            + step("dr-ut-mpc@ceres_al:5", 5.0) + step("vanilla-mpc@ceres_al:5", 0.8))
+        # raw_run: IPOPT 50 ms.
+        self.assertIn("| 10 iterations: DR-UT-MPC 8.00 ms (**not met** at 5 ms), Vanilla-MPC 2.00 ms, "
+                      "DR-UT / Vanilla 4.00x, ipopt / DR-UT-MPC 6.25x; 5 iterations: DR-UT-MPC "
+                      "5.00 ms (met at 5 ms), Vanilla-MPC 0.80 ms, DR-UT / Vanilla 6.25x, "
+                      "ipopt / DR-UT-MPC 10.00x | - |", self.study(render(raw)))
+
+    def test_leaves_out_a_budget_without_both_methods(self):
+        raw = raw_run()
+        raw["mpc_steps"]["benchmarks"] += (
+            step("dr-ut-mpc@ceres_al:10", 8.0) + step("dr-ut-mpc@ceres_al:5", 5.0)
+            + step("vanilla-mpc@ceres_al:5", 1.0))
+        page = self.study(render(raw))
+        self.assertIn("| 5 iterations: DR-UT-MPC 5.00 ms", page)
+        self.assertNotIn("10 iterations", page)
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class ShiftedMultipliers(unittest.TestCase):
     def study(self, page):
         return row(page, "| (not a target; a study, other iterates) the warm start's multipliers shifted")
