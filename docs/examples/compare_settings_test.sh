@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The tutorial's comparison of two settings as a test: the same seeds at two
-# Wasserstein radii, then the paired table of scripts/compare_ablations.py.
+# The tutorial's comparisons as a test: the same seeds at two Wasserstein
+# radii, then the paired table of scripts/compare_ablations.py; and two
+# iteration budgets in one run, paired with --base_method/--other_method.
 #   compare_settings_test.sh ABLATION_BINARY SOURCE_DIR WORK_DIR
 set -euo pipefail
 ablation=$1 src=$2 work=$3
@@ -17,6 +18,12 @@ done
   --other_name "theta 2" > "$work/table.md"
 "$py" "$src/scripts/compare_ablations.py" --base "$work/theta0.1.json" \
   --other "$work/theta2.json" --format=json > "$work/table.json"
+"$ablation" --scenario=crossing_pedestrian \
+  --methods=dr-ut-mpc,dr-ut-mpc@ceres_al:10 --seeds=2 --steps=60 \
+  --format=json --output="$work/budgets.json" --quiet
+"$py" "$src/scripts/compare_ablations.py" --base "$work/budgets.json" \
+  --other "$work/budgets.json" --base_method dr-ut-mpc \
+  --other_method dr-ut-mpc@ceres_al:10 --format=json > "$work/budgets_table.json"
 "$py" - "$work" <<'PY'
 import json, sys
 work = sys.argv[1]
@@ -33,4 +40,13 @@ assert 0.0 <= row["sign_test_p"] <= 1.0, row
 table = open(f"{work}/table.md").read()
 assert "theta 0.1 / theta 2" in table, table
 print(table)
+budgets = json.load(open(f"{work}/budgets.json"))
+assert [r["method"] for r in budgets["results"]] == [
+    "dr-ut-mpc", "dr-ut-mpc@ceres_al:10"], budgets["results"]
+pair = json.load(open(f"{work}/budgets_table.json"))
+assert [r["method"] for r in pair["rows"]] == [
+    "dr-ut-mpc / dr-ut-mpc@ceres_al:10", "all"], pair
+assert pair["rows"][0]["runs"] == 2, pair
+# Each side keeps its own method only: nothing is left unpaired.
+assert pair["unpaired"] == 0, pair
 PY
