@@ -337,6 +337,51 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   split.Report(static_cast<double>(n), &state);
 }
 
+// The step at which the windows fill and the GP hyperparameters are fitted
+// (the slowest of every learned run, docs/performance.md), with the fits on
+// `threads` threads (MethodSpec::learning_threads; the same closed loop for
+// any value). Seed 3, as BM_ControlStep; counters: that step's time and its
+// learning time, medians over the benchmark's iterations.
+void BM_WindowFillStep(benchmark::State& state, std::string method,
+                       int threads) {
+  std::string error;
+  auto scenario = LoadScenario("intersection_left_turn", &error);
+  if (!scenario) Die(error);
+  MethodSpec spec;
+  if (!ParseMethod(method, &spec, &error)) Die(error);
+  spec.learning_threads = threads;
+  std::vector<double> fill_ms, learn_ms;
+  for (auto _ : state) {
+    std::unique_ptr<Controller> controller = CreateController(spec, &error);
+    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
+    Simulator sim(*scenario, 3);
+    std::vector<Observation> history;
+    double step_ms = 0.0, most_learn_ms = -1.0;
+    for (int t = 0; t < 56; ++t) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      const auto start = std::chrono::steady_clock::now();
+      const Input u = controller->Compute(history, &report);
+      const double ms = std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now() - start)
+                            .count();
+      if (1e3 * report.learn_time_s > most_learn_ms) {
+        most_learn_ms = 1e3 * report.learn_time_s;
+        step_ms = ms;
+      }
+      sim.Step(u);
+    }
+    fill_ms.push_back(step_ms);
+    learn_ms.push_back(most_learn_ms);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  state.counters["fill_step_ms"] = median(fill_ms);
+  state.counters["fill_learn_ms"] = median(learn_ms);
+}
+
 // The reference path's projection as a control step asks for it: the
 // corridor at each stage of a K = 30 horizon along the intersection's
 // 2600-segment path (the MPC controller projects K + 1 points per step).
@@ -493,6 +538,14 @@ void RegisterAll() {
           ->Unit(benchmark::kMillisecond)
           ->Iterations(1);
     }
+  }
+  for (const int threads : {1, 2}) {
+    benchmark::RegisterBenchmark(
+        ("BM_WindowFillStep/dr-ut-mpc/threads:" + std::to_string(threads))
+            .c_str(),
+        BM_WindowFillStep, "dr-ut-mpc", threads)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(3);
   }
   // A study (other iterates): the warm start's multipliers shifted by one
   // stage with the plan.

@@ -12,4 +12,6 @@ riskmpc_add_module(learning
     src/rbf_wide.cc
     src/sparse_gp.cc
     src/triangular_solve.cc
-  DEPS riskmpc::core)
+  DEPS riskmpc::core
+  # The hyperparameter fit runs its starts on threads (HyperparameterFitOptions).
+  PRIVATE_DEPS Threads::Threads)

@@ -77,6 +77,7 @@ def main():
 
 def collect(raw, b, args):
     raw["mpc_steps"] = run(os.path.join(b, "mpc_benchmark"), "BM_ControlStep", args.min_time, args.repetitions)
+    raw["mpc_fill"] = run(os.path.join(b, "mpc_benchmark"), "BM_WindowFillStep", args.min_time, args.repetitions)
     raw["mpc_solve"] = run(os.path.join(b, "mpc_benchmark"),
                            "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al|ceres_penalty|ipopt)/K:30/M:50|"
                            "BM_Solve/ut/dr_cvar_bound/(sqp|ceres_al)|BM_Propagate/ut", args.min_time, args.repetitions)
@@ -256,6 +257,16 @@ def render(raw, args):
         return (f"{b} iterations: DR-UT-MPC {ms(d)} ({verdict(d <= 5000)} at 5 ms), Vanilla-MPC {ms(v)}, "
                 f"DR-UT / Vanilla {ratio(d, v)}x, ipopt / DR-UT-MPC {ratio(ip, d)}x")
     budget_rows = [r for r in (budget_part(b) for b in (10, 5)) if r]
+    # The step at which the windows fill (the hyperparameter fit), with the
+    # fit on one and on two threads (the same closed loop).
+    fill = {}
+    for bm in raw.get("mpc_fill", {}).get("benchmarks", []):
+        if bm.get("aggregate_name", "median") != "median":
+            continue
+        name = bm.get("run_name", bm["name"]).replace("/iterations:3", "")
+        fill[name] = (bm.get("fill_step_ms"), bm.get("fill_learn_ms"))
+    fill1 = fill.get("BM_WindowFillStep/dr-ut-mpc/threads:1")
+    fill2 = fill.get("BM_WindowFillStep/dr-ut-mpc/threads:2")
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -291,7 +302,11 @@ def render(raw, args):
     ] if van_sq is not None and van_rti is not None else []) + ([
         "| (not a target; a study, other iterates) `ceres_al` with a smaller iteration budget per stage than "
         "the presets' 20 | " + "; ".join(budget_rows) + " | - |"
-    ] if budget_rows else []) + [
+    ] if budget_rows else []) + ([
+        "| (not a target) the slowest step of a learned run, the one at which the windows fill and the GP "
+        "hyperparameters are fitted (DR-UT-MPC, seed 3), with the fit on one and on two threads (the same closed loop) | "
+        f"{fill1[0]:.2f} ms (fit {fill1[1]:.2f} ms) / {fill2[0]:.2f} ms (fit {fill2[1]:.2f} ms) = {ratio(fill1[0], fill2[0])}x | - |"
+    ] if fill1 and fill2 and None not in fill1 + fill2 else []) + [
         f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
         for text, d, v in study if d is not None
     ] + [

@@ -3,9 +3,12 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "rbf_internal.h"
 
@@ -54,41 +57,51 @@ class NegativeLogMarginalLikelihood final : public ceres::FirstOrderFunction {
   const Vector lo_, hi_;
 };
 
-}  // namespace
-
-bool HyperparameterFitOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = "HyperparameterFitOptions." + m;
-    return false;
+// Runs task(i) for i in [0, n) on up to num_threads threads (the caller's
+// among them). Tasks write only their own results, so the outcome does not
+// depend on the number of threads or on their timing.
+template <typename Task>
+void ForEachTask(int n, int num_threads, const Task& task) {
+  const int threads = std::max(1, std::min(num_threads, n));
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) task(i);
+    return;
+  }
+  std::atomic<int> next(0);
+  auto work = [&]() {
+    for (int i = next++; i < n; i = next++) task(i);
   };
-  if (num_restarts < 0) {
-    return fail("num_restarts must be >= 0, got " +
-                std::to_string(num_restarts));
-  }
-  if (max_iterations < 1) {
-    return fail("max_iterations must be >= 1, got " +
-                std::to_string(max_iterations));
-  }
-  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
-    return fail("min_lengthscale must be finite and >= 0, got " +
-                Num(min_lengthscale));
-  }
-  if (!std::isfinite(min_log_parameter) || !std::isfinite(max_log_parameter) ||
-      !(min_log_parameter < max_log_parameter)) {
-    return fail("min_log_parameter < max_log_parameter required, got " +
-                Num(min_log_parameter) + " and " + Num(max_log_parameter));
-  }
-  return true;
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
 }
 
-bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
-                          const GpHyperparameters& initial,
-                          const HyperparameterFitOptions& options,
-                          GpHyperparameters* learned,
-                          HyperparameterFitReport* report) {
-  HyperparameterFitReport local;
-  if (report == nullptr) report = &local;
-  *report = HyperparameterFitReport();
+// One fit's data and its starts, drawn in order from the seeded generator
+// before any start runs.
+struct FitProblem {
+  const Matrix* z = nullptr;
+  Matrix y;
+  Vector lo, hi;
+  std::vector<Vector> starts;  // the given start first
+};
+
+// What one start reached: its likelihood at the start and at the end point.
+struct StartResult {
+  bool started = false;  // the start could be evaluated
+  bool ended = false;    // and so could its end point
+  double lml0 = 0.0;
+  double lml = 0.0;
+  Vector theta;
+};
+
+// Checks the inputs of a fit and builds its box and starts; false with the
+// message in report otherwise.
+bool PrepareFit(const Matrix& Z, const Matrix& Y,
+                const GpHyperparameters& initial,
+                const HyperparameterFitOptions& options, FitProblem* fit,
+                HyperparameterFitReport* report) {
   std::string error;
   if (!options.IsValid(&error) ||
       !initial.IsValid(static_cast<int>(Z.cols()), &error)) {
@@ -120,12 +133,40 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   const int np = static_cast<int>(theta0.size());
   // The box in theta order [log sf2, log l_1..l_L, log sn2]; lengthscales
   // may have a higher floor than the other parameters.
-  Vector lo = Vector::Constant(np, options.min_log_parameter);
-  const Vector hi = Vector::Constant(np, options.max_log_parameter);
-  lo.segment(1, np - 2).setConstant(
+  fit->lo = Vector::Constant(np, options.min_log_parameter);
+  fit->hi = Vector::Constant(np, options.max_log_parameter);
+  fit->lo.segment(1, np - 2).setConstant(
       std::max(options.min_log_parameter, std::log(options.min_lengthscale)));
+  fit->z = &Z;
+  fit->y = Y;
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  fit->starts.clear();
+  for (int start = 0; start <= options.num_restarts; ++start) {
+    Vector theta = theta0;
+    if (start > 0) {
+      for (int i = 0; i < np; ++i) {
+        theta(i) = fit->lo(i) + (fit->hi(i) - fit->lo(i)) * uniform(rng);
+      }
+    }
+    fit->starts.push_back(theta.cwiseMax(fit->lo).cwiseMin(fit->hi));
+  }
+  return true;
+}
+
+// L-BFGS from one start. Each call has its own problem, so calls may run
+// side by side.
+StartResult RunStart(const FitProblem& fit, const Vector& start,
+                     const HyperparameterFitOptions& options) {
+  StartResult result;
+  Vector theta = start;
+  if (!GpLogMarginalLikelihood(*fit.z, fit.y, GpHyperparameters::FromLog(theta),
+                               &result.lml0, nullptr, nullptr)) {
+    return result;
+  }
+  result.started = true;
   ceres::GradientProblem problem(
-      new NegativeLogMarginalLikelihood(Z, Y, lo, hi));
+      new NegativeLogMarginalLikelihood(*fit.z, fit.y, fit.lo, fit.hi));
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;
   solver_options.max_num_iterations = options.max_iterations;
@@ -133,39 +174,39 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   solver_options.function_tolerance = 1e-12;
   solver_options.gradient_tolerance = 1e-9;
   solver_options.parameter_tolerance = 1e-12;
+  ceres::GradientProblemSolver::Summary summary;
+  ceres::Solve(solver_options, problem, theta.data(), &summary);
+  theta = theta.cwiseMax(fit.lo).cwiseMin(fit.hi);
+  if (!GpLogMarginalLikelihood(*fit.z, fit.y, GpHyperparameters::FromLog(theta),
+                               &result.lml, nullptr, nullptr)) {
+    return result;
+  }
+  result.ended = true;
+  result.theta = theta;
+  return result;
+}
 
-  std::mt19937_64 rng(options.seed);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+// The best end point of a fit's starts, taken in start order (the first of
+// equal likelihoods wins), with the counts of the report.
+bool FinishFit(const std::vector<StartResult>& results,
+               GpHyperparameters* learned, HyperparameterFitReport* report) {
   double best = -std::numeric_limits<double>::infinity();
   Vector best_theta;
-  for (int start = 0; start <= options.num_restarts; ++start) {
-    Vector theta = theta0;
-    if (start > 0) {
-      for (int i = 0; i < np; ++i) {
-        theta(i) = lo(i) + (hi(i) - lo(i)) * uniform(rng);
-      }
-    }
-    theta = theta.cwiseMax(lo).cwiseMin(hi);
+  for (size_t start = 0; start < results.size(); ++start) {
+    const StartResult& r = results[start];
     ++report->num_starts;
-    double lml0;
-    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta), &lml0,
-                                 nullptr, nullptr)) {
+    if (!r.started) {
       ++report->num_failed_starts;
       continue;
     }
-    if (start == 0) report->initial_log_marginal_likelihood = lml0;
-    ceres::GradientProblemSolver::Summary summary;
-    ceres::Solve(solver_options, problem, theta.data(), &summary);
-    theta = theta.cwiseMax(lo).cwiseMin(hi);
-    double lml;
-    if (!GpLogMarginalLikelihood(Z, Y, GpHyperparameters::FromLog(theta), &lml,
-                                 nullptr, nullptr)) {
+    if (start == 0) report->initial_log_marginal_likelihood = r.lml0;
+    if (!r.ended) {
       ++report->num_failed_starts;
       continue;
     }
-    if (lml > best) {
-      best = lml;
-      best_theta = theta;
+    if (r.lml > best) {
+      best = r.lml;
+      best_theta = r.theta;
     }
   }
   if (best_theta.size() == 0) {
@@ -178,6 +219,53 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   report->log_marginal_likelihood = best;
   report->success = true;
   return true;
+}
+
+}  // namespace
+
+bool HyperparameterFitOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "HyperparameterFitOptions." + m;
+    return false;
+  };
+  if (num_restarts < 0) {
+    return fail("num_restarts must be >= 0, got " +
+                std::to_string(num_restarts));
+  }
+  if (max_iterations < 1) {
+    return fail("max_iterations must be >= 1, got " +
+                std::to_string(max_iterations));
+  }
+  if (num_threads < 1) {
+    return fail("num_threads must be >= 1, got " + std::to_string(num_threads));
+  }
+  if (!(min_lengthscale >= 0.0) || !std::isfinite(min_lengthscale)) {
+    return fail("min_lengthscale must be finite and >= 0, got " +
+                Num(min_lengthscale));
+  }
+  if (!std::isfinite(min_log_parameter) || !std::isfinite(max_log_parameter) ||
+      !(min_log_parameter < max_log_parameter)) {
+    return fail("min_log_parameter < max_log_parameter required, got " +
+                Num(min_log_parameter) + " and " + Num(max_log_parameter));
+  }
+  return true;
+}
+
+bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
+                          const GpHyperparameters& initial,
+                          const HyperparameterFitOptions& options,
+                          GpHyperparameters* learned,
+                          HyperparameterFitReport* report) {
+  HyperparameterFitReport local;
+  if (report == nullptr) report = &local;
+  *report = HyperparameterFitReport();
+  FitProblem fit;
+  if (!PrepareFit(Z, Y, initial, options, &fit, report)) return false;
+  std::vector<StartResult> results(fit.starts.size());
+  ForEachTask(
+      static_cast<int>(results.size()), options.num_threads,
+      [&](int i) { results[i] = RunStart(fit, fit.starts[i], options); });
+  return FinishFit(results, learned, report);
 }
 
 bool LearnHyperparameters(const HyperparameterFitOptions& options,
@@ -220,12 +308,35 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
     }
     learned.assign(1, h);
   } else {
+    // One fit per output; all their starts run side by side, and each
+    // output's result is taken as if alone.
+    const int nv = static_cast<int>(varying.size());
+    std::vector<FitProblem> fits(nv);
+    std::vector<HyperparameterFitReport> reports(nv);
+    std::vector<bool> prepared(nv);
+    std::vector<std::pair<int, int>> tasks;  // (fit, start)
+    for (int a = 0; a < nv; ++a) {
+      const int o = varying[a];
+      prepared[a] = PrepareFit(z, y.col(o), gp->hyperparameters()[o], options,
+                               &fits[a], &reports[a]);
+      if (!prepared[a]) break;  // reported below, in output order
+      for (int i = 0; i < static_cast<int>(fits[a].starts.size()); ++i) {
+        tasks.emplace_back(a, i);
+      }
+    }
+    std::vector<std::vector<StartResult>> results(nv);
+    for (int a = 0; a < nv; ++a) results[a].resize(fits[a].starts.size());
+    ForEachTask(static_cast<int>(tasks.size()), options.num_threads,
+                [&](int t) {
+                  const auto [a, i] = tasks[t];
+                  results[a][i] = RunStart(fits[a], fits[a].starts[i], options);
+                });
     HyperparameterFitReport total;
-    for (int o : varying) {
+    for (int a = 0; a < nv; ++a) {
+      const int o = varying[a];
       GpHyperparameters h;
-      HyperparameterFitReport r;
-      if (!LearnHyperparameters(z, y.col(o), gp->hyperparameters()[o], options,
-                                &h, &r)) {
+      HyperparameterFitReport& r = reports[a];
+      if (!prepared[a] || !FinishFit(results[a], &h, &r)) {
         *report = r;
         report->message = "output " + std::to_string(o) + ": " + r.message;
         return false;

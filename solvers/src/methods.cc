@@ -212,6 +212,8 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
+  o.ego_gp.hyperparameter_fit.num_threads = spec.learning_threads;
+  o.obstacle_gp.hyperparameter_fit.num_threads = spec.learning_threads;
   o.risk_options.epsilon = settings.epsilon;
   o.risk_options.theta = settings.theta;
   if (!o.IsValid(error)) return nullptr;

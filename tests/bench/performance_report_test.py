@@ -239,6 +239,25 @@ class SmallerCeresBudgets(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class WindowFillStep(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target) the slowest step of a learned run")
+
+    def test_sets_two_threads_against_one(self):
+        raw = raw_run()
+        name = "BM_WindowFillStep/dr-ut-mpc/threads:{}/iterations:3"
+        raw["mpc_fill"] = {"benchmarks": [
+            bench(name.format(1), 1.0, "ms", fill_step_ms=250.0, fill_learn_ms=230.0),
+            bench(name.format(1), 1.0, "ms", "mean", fill_step_ms=1e6, fill_learn_ms=1e6),
+            bench(name.format(2), 1.0, "ms", fill_step_ms=125.0, fill_learn_ms=105.0)]}
+        self.assertIn("| 250.00 ms (fit 230.00 ms) / 125.00 ms (fit 105.00 ms) = 2.00x | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmarks(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class ShiftedMultipliers(unittest.TestCase):
     def study(self, page):
         return row(page, "| (not a target; a study, other iterates) the warm start's multipliers shifted")

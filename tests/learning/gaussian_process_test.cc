@@ -614,6 +614,77 @@ TEST(LearnHyperparameters, IsReproducibleForAFixedSeed) {
   EXPECT_EQ(a.ToLog(), b.ToLog());
 }
 
+// The starts run side by side, but each is its own L-BFGS run and the best is
+// taken in start order: the one-thread fit is the oracle, to the bit.
+TEST(LearnHyperparameters, GivesTheSameBitsOnAnyNumberOfThreads) {
+  Matrix x, y;
+  SmoothData(30, 3, 3, 8, &x, &y);
+  HyperparameterFitOptions one;
+  one.num_restarts = 3;
+  GpHyperparameters sequential;
+  HyperparameterFitReport sequential_report;
+  ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), one,
+                                   &sequential, &sequential_report));
+  for (int threads : {2, 3, 8}) {
+    SCOPED_TRACE(threads);
+    HyperparameterFitOptions many = one;
+    many.num_threads = threads;
+    GpHyperparameters parallel;
+    HyperparameterFitReport report;
+    ASSERT_TRUE(LearnHyperparameters(x, y, GpHyperparameters::Default(3), many,
+                                     &parallel, &report));
+    EXPECT_EQ(parallel.ToLog(), sequential.ToLog());
+    EXPECT_EQ(report.log_marginal_likelihood,
+              sequential_report.log_marginal_likelihood);
+    EXPECT_EQ(report.initial_log_marginal_likelihood,
+              sequential_report.initial_log_marginal_likelihood);
+    EXPECT_EQ(report.num_starts, 4);
+  }
+
+  // One GP per output: the starts of all three outputs share the threads.
+  GaussianProcess::Options per_output;
+  per_output.share_hyperparameters = false;
+  const std::vector<GpHyperparameters> start(3, GpHyperparameters::Default(3));
+  GaussianProcess gp1(per_output), gp4(per_output);
+  ASSERT_TRUE(gp1.Fit(x, y, start, nullptr));
+  ASSERT_TRUE(gp4.Fit(x, y, start, nullptr));
+  HyperparameterFitOptions four = one;
+  four.num_threads = 4;
+  HyperparameterFitReport r1, r4;
+  ASSERT_TRUE(LearnHyperparameters(one, &gp1, &r1)) << r1.message;
+  ASSERT_TRUE(LearnHyperparameters(four, &gp4, &r4)) << r4.message;
+  EXPECT_EQ(r4.num_starts, 12);
+  EXPECT_EQ(r4.num_starts, r1.num_starts);
+  EXPECT_EQ(r4.log_marginal_likelihood, r1.log_marginal_likelihood);
+  for (int o = 0; o < 3; ++o) {
+    EXPECT_EQ(gp4.hyperparameters()[o].ToLog(),
+              gp1.hyperparameters()[o].ToLog())
+        << "output " << o;
+    // Each output's fit is the fit of that column alone.
+    GpHyperparameters alone;
+    ASSERT_TRUE(LearnHyperparameters(gp1.StandardizedInputs(),
+                                     gp1.StandardizedTargets().col(o), start[o],
+                                     one, &alone, nullptr));
+    EXPECT_EQ(gp4.hyperparameters()[o].ToLog(), alone.ToLog())
+        << "output " << o;
+  }
+  const double q[3] = {0.3, -0.2, 0.7};
+  double m1[3], m4[3], v1[3], v4[3];
+  ASSERT_TRUE(gp1.Predict(q, m1, v1, nullptr, nullptr));
+  ASSERT_TRUE(gp4.Predict(q, m4, v4, nullptr, nullptr));
+  for (int o = 0; o < 3; ++o) {
+    EXPECT_EQ(m4[o], m1[o]);
+    EXPECT_EQ(v4[o], v1[o]);
+  }
+
+  HyperparameterFitOptions none = one;
+  none.num_threads = 0;
+  std::string error;
+  EXPECT_FALSE(none.IsValid(&error));
+  EXPECT_NE(error.find("num_threads must be >= 1, got 0"), std::string::npos)
+      << error;
+}
+
 TEST(LearnHyperparameters, FindsAStationaryPointOfTheLikelihood) {
   Matrix x, y;
   SmoothData(30, 2, 1, 12, &x, &y);

@@ -318,6 +318,45 @@ TEST(Methods, GivesTheControllerTheIterationBudget) {
   EXPECT_LE(most[1], 6);
 }
 
+// The hyperparameter fits at the window fill (step 50) on three threads: the
+// same inputs to the bit as on one, over the fill and the stages after it.
+TEST(Methods, GivesTheSameClosedLoopForAnyNumberOfLearningThreads) {
+  const Scenario s = Load("intersection_left_turn");
+  std::string error;
+  std::vector<Input> inputs[2];
+  double most_learn_s[2] = {0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    MethodSpec spec;
+    ASSERT_TRUE(ParseMethod("dr-ut-mpc@sqp:2", &spec, &error)) << error;
+    spec.learning_threads = i == 0 ? 1 : 3;
+    auto controller = CreateController(spec, &error);
+    ASSERT_NE(controller, nullptr) << error;
+    ASSERT_TRUE(controller->Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    for (int step = 0; step < 56; ++step) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      inputs[i].push_back(controller->Compute(history, &report));
+      most_learn_s[i] = std::max(most_learn_s[i], report.learn_time_s);
+      sim.Step(inputs[i].back());
+    }
+  }
+  for (size_t k = 0; k < inputs[0].size(); ++k) {
+    EXPECT_EQ(inputs[1][k][0], inputs[0][k][0]) << "step " << k;
+    EXPECT_EQ(inputs[1][k][1], inputs[0][k][1]) << "step " << k;
+  }
+  // The fit happened within these steps (tens of milliseconds, against
+  // microseconds for a window update).
+  EXPECT_GT(most_learn_s[0], 1e-3);
+  EXPECT_GT(most_learn_s[1], 1e-3);
+  MethodSpec none;
+  ASSERT_TRUE(ParseMethod("dr-ut-mpc", &none, &error)) << error;
+  none.learning_threads = 0;
+  EXPECT_EQ(CreateController(none, &error), nullptr);
+  EXPECT_NE(error.find("num_threads must be >= 1"), std::string::npos) << error;
+}
+
 // Ceres' cubic line search needs sensitivities at every candidate, so
 // nearly all of a stage's evaluations carry them; with bisection most
 // candidates are evaluated for their values alone.

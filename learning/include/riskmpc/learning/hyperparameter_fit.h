@@ -28,6 +28,11 @@ struct HyperparameterFitOptions {
   int num_restarts = 5;
   uint64_t seed = 0;
   int max_iterations = 200;  // L-BFGS iterations per start
+  // Threads the starts (of every output, when each has its own
+  // hyperparameters) run on, the caller's among them. Each start is its own
+  // L-BFGS run and the best is taken in start order, so the result is the
+  // same to the bit for any number of threads; only the time changes.
+  int num_threads = 1;
   // Box on every log-parameter, by default scikit-learn's (1e-5, 1e5). The
   // search runs on the clamped parameters plus a quadratic penalty outside
   // the box, and the result is clamped.

@@ -78,6 +78,11 @@ struct MethodSpec {
   // for sqp, NlpSolverOptions::max_iterations of the closed loop otherwise).
   int max_iterations = 0;
   bool learning = true;  // GP models (false: nominal model only)
+  // Threads of the GP hyperparameter fits when the windows fill
+  // (HyperparameterFitOptions::num_threads of the ego and obstacle models).
+  // Not a study setting: the closed loop is the same to the bit for any
+  // value; only the time of the step that fits changes.
+  int learning_threads = 1;
   // The presets' unless a study sets them; ParseMethod leaves them at the
   // defaults.
   MethodSettings settings;
