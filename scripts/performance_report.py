@@ -259,14 +259,12 @@ def render(raw, args):
     budget_rows = [r for r in (budget_part(b) for b in (10, 5)) if r]
     # The step at which the windows fill (the hyperparameter fit), with the
     # fit on one and on two threads (the same closed loop).
-    fill = {}
-    for bm in raw.get("mpc_fill", {}).get("benchmarks", []):
-        if bm.get("aggregate_name", "median") != "median":
-            continue
-        name = bm.get("run_name", bm["name"]).replace("/iterations:3", "")
-        fill[name] = (bm.get("fill_step_ms"), bm.get("fill_learn_ms"))
-    fill1 = fill.get("BM_WindowFillStep/dr-ut-mpc/threads:1")
-    fill2 = fill.get("BM_WindowFillStep/dr-ut-mpc/threads:2")
+    def fill(threads):  # (step, fit) in ms, or None without the benchmark
+        name = f"BM_WindowFillStep/dr-ut-mpc/threads:{threads}/iterations:3"
+        report = raw.get("mpc_fill", {"benchmarks": []})
+        v = tuple(counters(report, name, k) for k in ("fill_step_ms", "fill_learn_ms"))
+        return None if None in v else v
+    fill1, fill2 = fill(1), fill(2)
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -306,7 +304,7 @@ def render(raw, args):
         "| (not a target) the slowest step of a learned run, the one at which the windows fill and the GP "
         "hyperparameters are fitted (DR-UT-MPC, seed 3), with the fit on one and on two threads (the same closed loop) | "
         f"{fill1[0]:.2f} ms (fit {fill1[1]:.2f} ms) / {fill2[0]:.2f} ms (fit {fill2[1]:.2f} ms) = {ratio(fill1[0], fill2[0])}x | - |"
-    ] if fill1 and fill2 and None not in fill1 + fill2 else []) + [
+    ] if fill1 and fill2 else []) + [
         f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
         for text, d, v in study if d is not None
     ] + [

@@ -186,6 +186,26 @@ StartResult RunStart(const FitProblem& fit, const Vector& start,
   return result;
 }
 
+// Every start of every fit, side by side on options.num_threads threads;
+// results[f][i] is start i of fits[f].
+std::vector<std::vector<StartResult>> RunStarts(
+    const std::vector<FitProblem>& fits,
+    const HyperparameterFitOptions& options) {
+  std::vector<std::vector<StartResult>> results(fits.size());
+  std::vector<std::pair<int, int>> tasks;  // (fit, start)
+  for (size_t f = 0; f < fits.size(); ++f) {
+    results[f].resize(fits[f].starts.size());
+    for (size_t i = 0; i < fits[f].starts.size(); ++i) {
+      tasks.emplace_back(static_cast<int>(f), static_cast<int>(i));
+    }
+  }
+  ForEachTask(static_cast<int>(tasks.size()), options.num_threads, [&](int t) {
+    const auto [f, i] = tasks[t];
+    results[f][i] = RunStart(fits[f], fits[f].starts[i], options);
+  });
+  return results;
+}
+
 // The best end point of a fit's starts, taken in start order (the first of
 // equal likelihoods wins), with the counts of the report.
 bool FinishFit(const std::vector<StartResult>& results,
@@ -259,13 +279,9 @@ bool LearnHyperparameters(const Matrix& Z, const Matrix& Y,
   HyperparameterFitReport local;
   if (report == nullptr) report = &local;
   *report = HyperparameterFitReport();
-  FitProblem fit;
-  if (!PrepareFit(Z, Y, initial, options, &fit, report)) return false;
-  std::vector<StartResult> results(fit.starts.size());
-  ForEachTask(
-      static_cast<int>(results.size()), options.num_threads,
-      [&](int i) { results[i] = RunStart(fit, fit.starts[i], options); });
-  return FinishFit(results, learned, report);
+  std::vector<FitProblem> fits(1);
+  if (!PrepareFit(Z, Y, initial, options, &fits[0], report)) return false;
+  return FinishFit(RunStarts(fits, options)[0], learned, report);
 }
 
 bool LearnHyperparameters(const HyperparameterFitOptions& options,
@@ -310,33 +326,28 @@ bool LearnHyperparameters(const HyperparameterFitOptions& options,
   } else {
     // One fit per output; all their starts run side by side, and each
     // output's result is taken as if alone.
+    // The fits of the outputs up to the first that cannot be set up (whose
+    // report is then given after those before it, in output order).
     const int nv = static_cast<int>(varying.size());
-    std::vector<FitProblem> fits(nv);
+    std::vector<FitProblem> fits;
     std::vector<HyperparameterFitReport> reports(nv);
-    std::vector<bool> prepared(nv);
-    std::vector<std::pair<int, int>> tasks;  // (fit, start)
     for (int a = 0; a < nv; ++a) {
-      const int o = varying[a];
-      prepared[a] = PrepareFit(z, y.col(o), gp->hyperparameters()[o], options,
-                               &fits[a], &reports[a]);
-      if (!prepared[a]) break;  // reported below, in output order
-      for (int i = 0; i < static_cast<int>(fits[a].starts.size()); ++i) {
-        tasks.emplace_back(a, i);
+      fits.emplace_back();
+      if (!PrepareFit(z, y.col(varying[a]), gp->hyperparameters()[varying[a]],
+                      options, &fits.back(), &reports[a])) {
+        fits.pop_back();
+        break;
       }
     }
-    std::vector<std::vector<StartResult>> results(nv);
-    for (int a = 0; a < nv; ++a) results[a].resize(fits[a].starts.size());
-    ForEachTask(static_cast<int>(tasks.size()), options.num_threads,
-                [&](int t) {
-                  const auto [a, i] = tasks[t];
-                  results[a][i] = RunStart(fits[a], fits[a].starts[i], options);
-                });
+    const std::vector<std::vector<StartResult>> results =
+        RunStarts(fits, options);
     HyperparameterFitReport total;
     for (int a = 0; a < nv; ++a) {
       const int o = varying[a];
       GpHyperparameters h;
       HyperparameterFitReport& r = reports[a];
-      if (!prepared[a] || !FinishFit(results[a], &h, &r)) {
+      if (a == static_cast<int>(fits.size()) ||
+          !FinishFit(results[a], &h, &r)) {
         *report = r;
         report->message = "output " + std::to_string(o) + ": " + r.message;
         return false;
