@@ -332,6 +332,7 @@ void RunSettingsToJson(const AblationReport& report, Json* j) {
   CeresToJson(m.ceres, j);
   (*j)["sqp_qp_solver"] = m.sqp_qp_solver;
   (*j)["shift_multipliers"] = m.shift_multipliers;
+  (*j)["fit_delay"] = m.fit_delay;
 }
 
 // The defaults for keys that files written before them do not have.
@@ -359,6 +360,7 @@ MethodSettings MethodSettingsFromJson(const Json& c) {
   m.sqp_qp_solver = c.value("sqp_qp_solver", "interior_point");
   m.shift_multipliers =
       c.value("shift_multipliers", defaults.shift_multipliers);
+  m.fit_delay = c.value("fit_delay", defaults.fit_delay);
   return m;
 }
 
@@ -396,6 +398,10 @@ std::string DescribeMethodSettings(const MethodSettings& m) {
     os << ", sqp's QP solver " << m.sqp_qp_solver;
   }
   if (m.shift_multipliers) os << ", multipliers shifted by one stage";
+  if (m.fit_delay > 0) {
+    os << ", hyperparameter fits in the background, taken up " << m.fit_delay
+       << " stages on";
+  }
   return os.str();
 }
 
@@ -477,7 +483,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "ceres_line_search_interpolation",
       "ceres_trust_region",
       "ceres_linear_solver",
-      "sqp_qp_solver"};
+      "sqp_qp_solver",
+      "fit_delay"};
   // The Ceres settings named by string, each flag with its field.
   static const std::map<std::string, std::string CeresSettings::*> kCeresNames =
       {{"ceres_line_search_interpolation",
@@ -577,6 +584,9 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (!ParseIntFlag(name, value, &o.jobs, err)) return false;
     } else if (name == "steps") {
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
+    } else if (name == "fit_delay") {
+      if (!ParseIntFlag(name, value, &o.method_settings.fit_delay, err))
+        return false;
     } else if (name == "min_lengthscale") {
       if (!ParseDoubleFlag(name, value, &o.method_settings.min_lengthscale,
                            err))
@@ -698,6 +708,11 @@ prints per-method statistics in the style of the paper's Table I.
   --shift_multipliers        carry each solve's multipliers to the next one
                              shifted by one stage, as the plan is (the
                              presets keep them at their index: a study)
+  --fit_delay=D              run each GP hyperparameter fit on a thread of
+                             its own and take it up D stages after it
+                             starts, the nominal MPC driving until the first
+                             (default 0, the presets': the fit runs within
+                             its stage; a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl

@@ -55,6 +55,8 @@ def ablation_flags(published):
         flags.append(f"--sqp_qp_solver={qp}")
     if published.get("shift_multipliers", False):
         flags.append("--shift_multipliers")
+    if published.get("fit_delay", 0):
+        flags.append(f"--fit_delay={published['fit_delay']}")
     return flags
 
 

@@ -212,6 +212,7 @@ bool RunClosedLoop(const Scenario& scenario, Controller* controller,
                                   ? -1.0
                                   : 1e3 * report.linear_solver_time_s;
       j["fallback"] = report.fallback;
+      j["learning"] = report.learning;
       j["termination"] = report.termination;
       j["iterations"] = report.iterations;
       j["evaluations"] = report.evaluations;

@@ -58,6 +58,9 @@ class FeaturedGp {
                double* mean_jacobian, double* variance_jacobian) const;
   const GaussianProcess& gp() const { return gp_; }
   const FeatureMap& features() const { return *features_; }
+  // Takes other's fitted GP (data, hyperparameters, factors); the feature
+  // maps hold no state, so this makes a model Init-ed alike its copy.
+  void CopyFitFrom(const FeaturedGp& other) { gp_ = other.gp_; }
 
  private:
   bool FitSelected(const Matrix& inputs, const Matrix& targets,

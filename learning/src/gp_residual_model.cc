@@ -26,6 +26,12 @@ GpResidualModel::GpResidualModel(const Options& options)
 
 GpResidualModel::~GpResidualModel() = default;
 
+std::unique_ptr<GpResidualModel> GpResidualModel::Clone() const {
+  auto copy = std::make_unique<GpResidualModel>(options_);
+  copy->model_->CopyFitFrom(*model_);
+  return copy;
+}
+
 bool GpResidualModel::Fit(const GpDataset& data, bool learn_hyperparameters,
                           GpFitReport* report) {
   return model_->Fit(data, /*outputs=*/{}, options_.initial,

@@ -46,6 +46,12 @@ GpTransitionModel::GpTransitionModel(const Options& options)
 
 GpTransitionModel::~GpTransitionModel() = default;
 
+std::unique_ptr<GpTransitionModel> GpTransitionModel::Clone() const {
+  auto copy = std::make_unique<GpTransitionModel>(options_);
+  copy->model_->CopyFitFrom(*model_);
+  return copy;
+}
+
 bool GpTransitionModel::Fit(const GpDataset& data, bool learn_hyperparameters,
                             GpFitReport* report) {
   return model_->Fit(data, options_.learned_outputs, options_.initial,

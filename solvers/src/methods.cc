@@ -191,6 +191,9 @@ bool MethodSettings::IsValid(std::string* error) const {
   NlpSolverOptions solver_options;
   solver_options.sqp_qp_solver = sqp_qp_solver;
   if (!solver_options.IsValid(&why)) return fail("sqp_qp_solver: " + why);
+  if (fit_delay < 0) {
+    return fail("fit_delay must be >= 0, got " + std::to_string(fit_delay));
+  }
   return true;
 }
 
@@ -209,6 +212,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   settings.ceres.ApplyTo(&o.solver_options);
   o.solver_options.sqp_qp_solver = settings.sqp_qp_solver;
   o.shift_multipliers = settings.shift_multipliers;
+  o.fit_delay = settings.fit_delay;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;

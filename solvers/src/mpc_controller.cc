@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <future>
+#include <system_error>
+#include <utility>
 
 #include "nlp_evaluator.h"
 #include "riskmpc/core/geometry.h"
@@ -54,6 +57,17 @@ bool AllFinite(const Observation& obs) {
 
 }  // namespace
 
+// Declared last in the struct, the future is destroyed first, and its
+// destructor waits for the thread that uses the models.
+struct MpcController::PendingFit {
+  std::unique_ptr<GpResidualModel> ego;
+  std::vector<std::unique_ptr<GpTransitionModel>> obstacles;
+  std::string message;  // why the fit failed, as FitModels writes it
+  int stages_left = 0;
+  bool stale = false;  // a window was reset after the fit started
+  std::future<bool> fitted;
+};
+
 NlpSolverOptions MpcController::Options::DefaultSolverOptions() {
   NlpSolverOptions o;
   // Real-time iteration budget: warm-started from the shifted plan, a few
@@ -77,6 +91,12 @@ bool MpcController::Options::IsValid(std::string* error) const {
   if (window < 2)
     return fail("window (M) must be >= 2, got " + std::to_string(window));
   if (refit_every < 0) return fail("refit_every must be >= 0");
+  if (fit_delay < 0) return fail("fit_delay must be >= 0");
+  if (refit_every > 0 && fit_delay >= refit_every) {
+    return fail("fit_delay (" + std::to_string(fit_delay) +
+                ") must be below refit_every (" + std::to_string(refit_every) +
+                "): a fit must be taken up before the next one starts");
+  }
   if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
   if (fallback_plan_stages < 0)
     return fail("fallback_plan_stages must be >= 0");
@@ -92,11 +112,14 @@ bool MpcController::Options::IsValid(std::string* error) const {
 MpcController::MpcController(Options options)
     : options_(std::move(options)), nominal_(options_.nominal) {}
 
+MpcController::~MpcController() = default;
+
 bool MpcController::Reset(const Scenario& scenario, std::string* error) {
   // A failed Reset leaves no problem behind (they reference the plugins), so
   // Compute falls back instead of using half-replaced parts.
   problem_.reset();
   nominal_problem_.reset();
+  pending_fit_.reset();  // waits for a fit of the run before
   if (!options_.IsValid(error)) return false;
   scenario_ = scenario;
   if (std::abs(scenario.ts - options_.nominal.ts) > 1e-12) {
@@ -187,6 +210,7 @@ void MpcController::Learn(const std::vector<Observation>& history,
     obs_inputs_.assign(nobs, {});
     obs_targets_.assign(nobs, {});
     learning_active_ = false;
+    if (pending_fit_) pending_fit_->stale = true;
     if (prev.obstacles.size() != nobs) return;
   }
   const bool increments = options_.obstacle_gp.learn_increments;
@@ -201,6 +225,7 @@ void MpcController::Learn(const std::vector<Observation>& history,
       o.gp.window_size = M;
       obstacle_gps_[j] = std::make_unique<GpTransitionModel>(o);
       learning_active_ = false;
+      if (pending_fit_) pending_fit_->stale = true;
       if (report)
         report->message += "obstacle " + std::to_string(j) + " jumped; ";
       continue;
@@ -221,47 +246,31 @@ void MpcController::Learn(const std::vector<Observation>& history,
       std::all_of(obs_inputs_.begin(), obs_inputs_.end(), [M](const auto& d) {
         return static_cast<int>(d.size()) == M;
       });
-  if (!full) return;
-
-  auto fit_all = [&](bool learn_hyper) {
-    GpDataset ego;
-    ego.inputs.resize(M, 6);
-    ego.targets.resize(M, 4);
-    for (int i = 0; i < M; ++i) {
-      ego.inputs.row(i) = ego_inputs_[i].transpose();
-      ego.targets.row(i) = ego_targets_[i].transpose();
-    }
-    GpFitReport r;
-    if (!ego_gp_->Fit(ego, learn_hyper, &r)) {
-      if (report) report->message += "ego GP fit failed: " + r.message + "; ";
-      return false;
-    }
-    for (size_t j = 0; j < nobs; ++j) {
-      GpDataset d;
-      d.inputs.resize(M, 4);
-      d.targets.resize(M, 4);
-      for (int i = 0; i < M; ++i) {
-        d.inputs.row(i) = obs_inputs_[j][i].transpose();
-        d.targets.row(i) = obs_targets_[j][i].transpose();
-      }
-      if (!obstacle_gps_[j]->Fit(d, learn_hyper, &r)) {
-        if (report)
-          report->message += "obstacle GP fit failed: " + r.message + "; ";
-        return false;
-      }
-    }
-    return true;
-  };
-
-  ++stages_since_fit_;
-  const bool refit =
-      options_.refit_every > 0 && stages_since_fit_ >= options_.refit_every;
-  if (!learning_active_ || refit) {
-    // First fill (or a scheduled refit): learn the hyperparameters.
-    learning_active_ = fit_all(true);
-    stages_since_fit_ = 0;
+  if (full) ++stages_since_fit_;
+  // A fit that ran in the background is taken up at its stage, after the
+  // windows took this stage's transition.
+  if (pending_fit_ && --pending_fit_->stages_left <= 0 &&
+      FinishPendingFit(full, report)) {
     return;
   }
+  if (!full) return;
+
+  const bool refit =
+      options_.refit_every > 0 && stages_since_fit_ >= options_.refit_every;
+  if ((!learning_active_ || refit) && !pending_fit_) {
+    // First fill (or a scheduled refit): learn the hyperparameters.
+    stages_since_fit_ = 0;
+    if (options_.fit_delay == 0) {
+      std::string message;
+      learning_active_ = FitModels(CurrentWindows(), true, ego_gp_.get(),
+                                   obstacle_gps_, &message);
+      if (report) report->message += message;
+      return;
+    }
+    StartPendingFit(report);
+  }
+  // Before the first fit is taken up there is nothing to slide.
+  if (!learning_active_) return;
   // Slide both windows by the newest transition (O(M^2) each).
   GpFitReport r;
   bool ok = ego_gp_->Push(xu.data(), g.data(), &r);
@@ -275,8 +284,116 @@ void MpcController::Learn(const std::vector<Observation>& history,
     if (report)
       report->message +=
           "window update failed (" + r.message + "), refitting; ";
-    learning_active_ = fit_all(false);
+    std::string message;
+    learning_active_ = FitModels(CurrentWindows(), false, ego_gp_.get(),
+                                 obstacle_gps_, &message);
+    if (report) report->message += message;
   }
+}
+
+MpcController::Windows MpcController::CurrentWindows() const {
+  const int M = options_.window;
+  Windows w;
+  w.ego.inputs.resize(M, 6);
+  w.ego.targets.resize(M, 4);
+  for (int i = 0; i < M; ++i) {
+    w.ego.inputs.row(i) = ego_inputs_[i].transpose();
+    w.ego.targets.row(i) = ego_targets_[i].transpose();
+  }
+  w.obstacles.resize(obs_inputs_.size());
+  for (size_t j = 0; j < obs_inputs_.size(); ++j) {
+    GpDataset& d = w.obstacles[j];
+    d.inputs.resize(M, 4);
+    d.targets.resize(M, 4);
+    for (int i = 0; i < M; ++i) {
+      d.inputs.row(i) = obs_inputs_[j][i].transpose();
+      d.targets.row(i) = obs_targets_[j][i].transpose();
+    }
+  }
+  return w;
+}
+
+bool MpcController::FitModels(
+    const Windows& windows, bool learn_hyperparameters, GpResidualModel* ego,
+    const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
+    std::string* message) {
+  GpFitReport r;
+  if (!ego->Fit(windows.ego, learn_hyperparameters, &r)) {
+    *message += "ego GP fit failed: " + r.message + "; ";
+    return false;
+  }
+  for (size_t j = 0; j < obstacles.size(); ++j) {
+    if (!obstacles[j]->Fit(windows.obstacles[j], learn_hyperparameters, &r)) {
+      *message += "obstacle GP fit failed: " + r.message + "; ";
+      return false;
+    }
+  }
+  return true;
+}
+
+void MpcController::StartPendingFit(StageReport* report) {
+  auto pending = std::make_unique<PendingFit>();
+  pending->ego = ego_gp_->Clone();
+  for (const auto& m : obstacle_gps_) pending->obstacles.push_back(m->Clone());
+  pending->stages_left = options_.fit_delay;
+  PendingFit* p = pending.get();
+  auto fit = [p, windows = CurrentWindows()] {
+    return FitModels(windows, true, p->ego.get(), p->obstacles, &p->message);
+  };
+  try {
+    pending->fitted = std::async(std::launch::async, std::move(fit));
+  } catch (const std::system_error& e) {
+    // No thread to be had: the fit runs when it is due, within that stage.
+    pending->fitted = std::async(std::launch::deferred, std::move(fit));
+    if (report) {
+      report->message += std::string("no thread for the hyperparameter fit (") +
+                         e.what() + "); it runs when due; ";
+    }
+  }
+  pending_fit_ = std::move(pending);
+}
+
+bool MpcController::FinishPendingFit(bool windows_full, StageReport* report) {
+  std::unique_ptr<PendingFit> pending = std::move(pending_fit_);
+  const bool fitted = pending->fitted.get();
+  if (pending->stale || !windows_full) return false;
+  if (!fitted) {
+    if (report) report->message += pending->message;
+    return false;
+  }
+  // Slide the models by the transitions that came since the fit started,
+  // as the models of a fit within its stage have been since: so they end
+  // up the same, to the bit, on the same history.
+  const int M = options_.window;
+  const int first = M - std::min(options_.fit_delay, M);
+  GpFitReport r;
+  bool ok = true;
+  for (int i = first; ok && i < M; ++i) {
+    ok = pending->ego->Push(ego_inputs_[i].data(), ego_targets_[i].data(), &r);
+  }
+  for (size_t j = 0; ok && j < pending->obstacles.size(); ++j) {
+    for (int i = first; ok && i < M; ++i) {
+      ok = pending->obstacles[j]->Push(obs_inputs_[j][i].data(),
+                                       obs_targets_[j][i].data(), &r);
+    }
+  }
+  if (!ok) {
+    // As for a failed window update: refit at the learned hyperparameters.
+    if (report) {
+      report->message +=
+          "window update failed (" + r.message + "), refitting; ";
+    }
+    std::string message;
+    if (!FitModels(CurrentWindows(), false, pending->ego.get(),
+                   pending->obstacles, &message)) {
+      if (report) report->message += message;
+      return false;
+    }
+  }
+  ego_gp_ = std::move(pending->ego);
+  obstacle_gps_ = std::move(pending->obstacles);
+  learning_active_ = true;
+  return true;
 }
 
 bool MpcController::ForecastObstacles(const Observation& obs, bool learned,

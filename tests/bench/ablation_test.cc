@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -139,6 +140,10 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
             MethodSettings().shift_multipliers);
   EXPECT_EQ(o.method_settings.shift_multipliers,
             MpcController::Options().shift_multipliers);
+  // Each hyperparameter fit within its stage.
+  EXPECT_EQ(o.method_settings.fit_delay, 0);
+  EXPECT_EQ(o.method_settings.fit_delay, MethodSettings().fit_delay);
+  EXPECT_EQ(o.method_settings.fit_delay, MpcController::Options().fit_delay);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -168,7 +173,9 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "--ceres_linear_solver",
                                   "dense_normal_cholesky",
                                   "--sqp_qp_solver=interior_point",
-                                  "--shift_multipliers"},
+                                  "--shift_multipliers",
+                                  "--fit_delay",
+                                  "4"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -192,6 +199,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.method_settings.ceres.linear_solver, "dense_normal_cholesky");
   EXPECT_EQ(o.method_settings.sqp_qp_solver, "interior_point");
   EXPECT_TRUE(o.method_settings.shift_multipliers);
+  EXPECT_EQ(o.method_settings.fit_delay, 4);
 }
 
 TEST(ParseAblationFlags, ReadsTheRiskParameters) {
@@ -484,8 +492,12 @@ TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
   const std::string presets_heading =
       presets.substr(0, presets.find(heading_end));
   const std::vector<std::string> phrases = {
-      ", GP lengthscales >= 0.5", ", epsilon 0.9", ", theta 2",
-      ", sqp's QP solver interior_point", ", multipliers shifted by one stage"};
+      ", GP lengthscales >= 0.5",
+      ", epsilon 0.9",
+      ", theta 2",
+      ", sqp's QP solver interior_point",
+      ", multipliers shifted by one stage",
+      ", hyperparameter fits in the background, taken up 5 stages on"};
   for (const std::string& phrase : phrases) {
     EXPECT_EQ(presets.find(phrase), std::string::npos) << phrase;
   }
@@ -495,6 +507,7 @@ TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
   m.theta = 2.0;
   m.sqp_qp_solver = "interior_point";
   m.shift_multipliers = true;
+  m.fit_delay = 5;
   const std::string study = ReportToMarkdown(report, true);
   // In this order, right after the presets' heading, and nowhere else.
   std::string expected = presets_heading;
@@ -733,6 +746,21 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
   EXPECT_FALSE(report.method_settings.shift_multipliers);
+  // And for the fits in the background; shards before the key fitted
+  // within the stage.
+  const std::string d1 = TempPath("d1.json");
+  ASSERT_EQ(
+      RunMain(With(args, {"--fit_delay=2", "--shard=1/2", "--output=" + d1}))
+          .code,
+      0);
+  EXPECT_FALSE(MergeShardFiles({s0, d1}, &report, &error));
+  EXPECT_NE(error.find("fit_delay"), std::string::npos) << error;
+  report = AblationReport();
+  report.method_settings.fit_delay = 2;
+  ASSERT_TRUE(MergeShardTexts(without({"fit_delay"}),
+                              {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_EQ(report.method_settings.fit_delay, 0);
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -927,6 +955,38 @@ TEST(AblationMain, PassesTheMultiplierShiftToTheController) {
   EXPECT_EQ(b["shift_multipliers"], true);
   EXPECT_NE(a["results"][0]["runs_detail"][0]["total_cost"],
             b["results"][0]["runs_detail"][0]["total_cost"]);
+}
+
+TEST(AblationMain, PassesTheFitDelayToTheController) {
+  // The window fills at stage 50; with the fit taken up 4 stages on, the
+  // first stage to plan with the learned models is 54, where it is 50
+  // within the stage. The report records the delay, and refuses one below 0.
+  std::map<int, int> first_learning;
+  for (const int delay : {0, 4}) {
+    const std::string dir = TempPath("fit_delay_" + std::to_string(delay));
+    const nlohmann::json run = ShortLearnedRun(
+        {"--fit_delay=" + std::to_string(delay), "--trajectories=" + dir});
+    EXPECT_EQ(run["fit_delay"], delay);
+    std::istringstream log(
+        ReadFile(dir + "/" + TrajectoryFileName("dr-ut-mpc", 0)));
+    int step = 0;
+    first_learning[delay] = -1;
+    for (std::string line; std::getline(log, line); ++step) {
+      const bool learning = nlohmann::json::parse(line)["learning"];
+      if (learning && first_learning[delay] < 0) first_learning[delay] = step;
+      // Once learning, always learning (nothing resets the windows here).
+      if (first_learning[delay] >= 0) {
+        EXPECT_TRUE(learning) << step;
+      }
+    }
+    EXPECT_EQ(step, 60);
+  }
+  EXPECT_EQ(first_learning[0], 50);
+  EXPECT_EQ(first_learning[4], 54);
+  const Result bad = RunMain({"--fit_delay=-1", "--methods=dr-ut-mpc"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--fit_delay must be >= 0"), std::string::npos)
+      << bad.err;
 }
 
 TEST(AblationMain, EndsRunsAtTheFirstCollisionWhenAsked) {

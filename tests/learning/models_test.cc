@@ -247,6 +247,44 @@ TEST(GpResidualModel, PushKeepsTheWindowAtItsSize) {
   EXPECT_TRUE(g.gp().Inputs().isApprox(all.inputs.bottomRows(50), 1e-12));
 }
 
+// A clone predicts as its original, to the bit, and is its own model after:
+// sliding the clone leaves the original as it was.
+TEST(GpResidualModel, CloneIsAnIndependentCopyOfTheFit) {
+  std::vector<EgoState> states;
+  std::vector<Input> inputs;
+  DriveTrajectory(60, 4, &states, &inputs);
+  GpDataset all;
+  ASSERT_TRUE(BuildResidualDataset(states, inputs, KinematicBicycleModel(), 0,
+                                   &all, nullptr));
+  GpDataset first{all.inputs.topRows(40), all.targets.topRows(40)};
+  GpResidualModel::Options options;
+  options.feature_map = "ego_heading_trig";
+  options.gp.window_size = 40;
+  GpResidualModel g(options);
+  EXPECT_FALSE(g.Clone()->fitted());
+  ASSERT_TRUE(g.Fit(first, true, nullptr));
+  auto copy = g.Clone();
+  ASSERT_TRUE(copy->fitted());
+  EXPECT_EQ(copy->options().feature_map, "ego_heading_trig");
+  auto predict = [](const GpResidualModel& m, const Vector& xu) {
+    Eigen::Matrix<double, 8, 1> out;
+    double dmean[24];
+    EXPECT_TRUE(
+        m.Predict(xu.data(), out.data(), out.data() + 4, dmean, nullptr));
+    return out;
+  };
+  const Vector probe = all.inputs.row(45).transpose();
+  const Eigen::Matrix<double, 8, 1> before = predict(g, probe);
+  EXPECT_EQ(predict(*copy, probe), before);
+  for (int r = 40; r < all.size(); ++r) {
+    const Vector xu = all.inputs.row(r).transpose();
+    const Vector res = all.targets.row(r).transpose();
+    ASSERT_TRUE(copy->Push(xu.data(), res.data(), nullptr));
+  }
+  EXPECT_NE(predict(*copy, probe), before);
+  EXPECT_EQ(predict(g, probe), before);
+}
+
 TEST(GpResidualModel, BadOptionsGiveAnErrorOnFit) {
   GpResidualModel::Options options;
   options.feature_map = "obstacle_xyv";  // takes 4 inputs, not 6
@@ -360,6 +398,29 @@ TEST(GpTransitionModel, LearnsNextStatesDirectlyWhenAsked) {
   double m[4];
   ASSERT_TRUE(env.Predict(s[45].data(), m, nullptr, nullptr, nullptr));
   EXPECT_NEAR(m[kV], s[46](kV), 0.02);
+}
+
+TEST(GpTransitionModel, CloneIsAnIndependentCopyOfTheFit) {
+  const auto s = TurningObstacle(60);
+  GpDataset data;
+  ASSERT_TRUE(
+      BuildObstacleDataset(s, ObstacleTarget::kIncrement, 50, &data, nullptr));
+  GpTransitionModel::Options options;
+  options.learned_outputs = {0, 1, 3};
+  GpTransitionModel env(options);
+  ASSERT_TRUE(env.Fit(data, false, nullptr));
+  auto copy = env.Clone();
+  double a[8], b[8];
+  ASSERT_TRUE(env.Predict(s[55].data(), a, a + 4, nullptr, nullptr));
+  ASSERT_TRUE(copy->Predict(s[55].data(), b, b + 4, nullptr, nullptr));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[i], a[i]) << i;
+  EXPECT_EQ(copy->options().learned_outputs, options.learned_outputs);
+  // Learning the copy's hyperparameters leaves the original's.
+  ASSERT_TRUE(copy->Fit(data, true, nullptr));
+  EXPECT_NE(copy->gp().hyperparameters()[0].ToLog(),
+            env.gp().hyperparameters()[0].ToLog());
+  ASSERT_TRUE(env.Predict(s[55].data(), b, b + 4, nullptr, nullptr));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(b[i], a[i]) << i;
 }
 
 TEST(GpTransitionModel, RejectsBadLearnedOutputs) {

@@ -430,7 +430,8 @@ TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
                {[](MethodSettings* m) { m->ceres.trust_region = "newton"; },
                 "ceres: "},
                {[](MethodSettings* m) { m->sqp_qp_solver = "simplex"; },
-                "sqp_qp_solver: "}};
+                "sqp_qp_solver: "},
+               {[](MethodSettings* m) { m->fit_delay = -2; }, "fit_delay "}};
   std::string error;
   EXPECT_TRUE(MethodSettings().IsValid(&error)) << error;
   MethodSettings study;  // every field away from its default, all valid
@@ -440,6 +441,7 @@ TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
   study.ceres.linear_solver = "dense_normal_cholesky";
   study.sqp_qp_solver = "interior_point";
   study.shift_multipliers = true;
+  study.fit_delay = 3;
   EXPECT_TRUE(study.IsValid(&error)) << error;
   for (const auto& [change, prefix] : cases) {
     MethodSpec spec;
@@ -548,6 +550,165 @@ TEST(MpcController, ShiftsTheWarmStartMultipliersByOneStageWhenAsked) {
       EXPECT_EQ(moved, 0);
     }
   }
+}
+
+// The log-hyperparameters of every output of a GP, one after the other.
+Eigen::VectorXd LogHyperparameters(const GaussianProcess& gp) {
+  std::vector<double> all;
+  for (const GpHyperparameters& h : gp.hyperparameters()) {
+    const Eigen::VectorXd log = h.ToLog();
+    all.insert(all.end(), log.data(), log.data() + log.size());
+  }
+  return Eigen::Map<const Eigen::VectorXd>(all.data(), all.size());
+}
+
+// Whether two controllers' learned models hold the same hyperparameters and
+// predict the same, to the bit, at the ego's state and input and at the
+// obstacles' states.
+void ExpectSameModels(const MpcController& a, const MpcController& b,
+                      const Observation& obs) {
+  ASSERT_EQ(a.num_obstacle_models(), b.num_obstacle_models());
+  EXPECT_EQ(LogHyperparameters(a.ego_model()->gp()),
+            LogHyperparameters(b.ego_model()->gp()));
+  double xu[6];
+  for (int i = 0; i < 4; ++i) xu[i] = obs.ego[i];
+  xu[4] = obs.last_input[0];
+  xu[5] = obs.last_input[1];
+  double mean[2][4], var[2][4];
+  ASSERT_TRUE(a.ego_model()->Predict(xu, mean[0], var[0], nullptr, nullptr));
+  ASSERT_TRUE(b.ego_model()->Predict(xu, mean[1], var[1], nullptr, nullptr));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(mean[1][i], mean[0][i]) << "ego output " << i;
+    EXPECT_EQ(var[1][i], var[0][i]) << "ego output " << i;
+  }
+  for (int j = 0; j < a.num_obstacle_models(); ++j) {
+    EXPECT_EQ(LogHyperparameters(a.obstacle_model(j).gp()),
+              LogHyperparameters(b.obstacle_model(j).gp()));
+    ASSERT_TRUE(a.obstacle_model(j).Predict(obs.obstacles[j].data(), mean[0],
+                                            var[0], nullptr, nullptr));
+    ASSERT_TRUE(b.obstacle_model(j).Predict(obs.obstacles[j].data(), mean[1],
+                                            var[1], nullptr, nullptr));
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_EQ(mean[1][i], mean[0][i]) << "obstacle " << j << " output " << i;
+      EXPECT_EQ(var[1][i], var[0][i]) << "obstacle " << j << " output " << i;
+    }
+  }
+}
+
+// The oracle of a fit in the background is the same fit within its stage: a
+// controller with fit_delay = D reads the history a synchronous one drives,
+// and must hold, D stages after each fit started, the models the synchronous
+// one holds then, to the bit.
+TEST(MpcController, TakesUpABackgroundFitAtItsStageAsTheFitWithinTheStage) {
+  const Scenario s = Load("intersection_left_turn");
+  constexpr int kWindow = 20, kDelay = 3, kRefit = 8;
+  MpcController::Options o;  // dr-ut-mpc, with a cheaper solve and window
+  o.solver = "sqp";
+  o.solver_options.max_iterations = 2;
+  o.window = kWindow;
+  o.refit_every = kRefit;
+  MpcController sync(o);
+  o.fit_delay = kDelay;
+  MpcController delayed(o);
+  std::string error;
+  ASSERT_TRUE(sync.Reset(s, &error)) << error;
+  ASSERT_TRUE(delayed.Reset(s, &error)) << error;
+  Simulator sim(s, 0);
+  std::vector<Observation> history;
+  int fill = -1;  // the stage at which the synchronous controller first fits
+  Eigen::VectorXd first_fit, refit;
+  for (int step = 0; step < kWindow + kRefit + kDelay + 2; ++step) {
+    history.push_back(sim.Observe());
+    StageReport report, delayed_report;
+    const Input u = sync.Compute(history, &report);
+    ASSERT_TRUE(delayed.Compute(history, &delayed_report).allFinite());
+    EXPECT_EQ(delayed_report.message.find("fit"), std::string::npos)
+        << delayed_report.message;
+    if (fill < 0 && sync.learning_active()) {
+      fill = step;
+      first_fit = LogHyperparameters(sync.ego_model()->gp());
+    }
+    if (fill >= 0 && step == fill + kRefit) {
+      refit = LogHyperparameters(sync.ego_model()->gp());
+      EXPECT_NE(refit, first_fit);  // the refit learned something new
+    }
+    // Until the first fit is due the delayed controller drives the nominal
+    // MPC; from then on it learns.
+    const bool due = fill >= 0 && step >= fill + kDelay;
+    EXPECT_EQ(delayed.learning_active(), due) << step;
+    EXPECT_EQ(delayed_report.learning, due) << step;
+    if (fill >= 0 &&
+        (step == fill + kDelay || step == fill + kRefit + kDelay)) {
+      ExpectSameModels(sync, delayed, history.back());
+    }
+    // Between a refit and its due stage it keeps the hyperparameters it had.
+    if (fill >= 0 && step > fill + kRefit && step < fill + kRefit + kDelay) {
+      EXPECT_EQ(LogHyperparameters(delayed.ego_model()->gp()), first_fit)
+          << step;
+    }
+    sim.Step(u);
+  }
+  EXPECT_EQ(fill, kWindow);
+}
+
+// Whatever the background thread's speed (here: its fit on one thread or
+// on three), the delayed controller drives the same closed loop; an
+// obstacle that jumps while the fit runs discards it, and learning starts
+// again once the obstacle's window has filled anew.
+TEST(MpcController, GivesTheSameClosedLoopWhateverTheBackgroundFitsSpeed) {
+  const Scenario s = Load("intersection_left_turn");
+  constexpr int kWindow = 12, kDelay = 4, kJump = kWindow + 2;
+  std::vector<Input> inputs[2];
+  std::vector<bool> learning[2];
+  for (int i = 0; i < 2; ++i) {
+    MpcController::Options o;
+    o.solver = "sqp";
+    o.solver_options.max_iterations = 2;
+    o.window = kWindow;
+    o.fit_delay = kDelay;
+    o.ego_gp.hyperparameter_fit.num_threads = i == 0 ? 1 : 3;
+    o.obstacle_gp.hyperparameter_fit.num_threads = i == 0 ? 1 : 3;
+    MpcController controller(o);
+    std::string error;
+    ASSERT_TRUE(controller.Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    for (int step = 0; step < 2 * kWindow + kDelay + 6; ++step) {
+      history.push_back(sim.Observe());
+      // The tracker loses the car at kJump and finds it 20 m on.
+      if (step >= kJump) history.back().obstacles[0][0] += 20.0;
+      StageReport report;
+      inputs[i].push_back(controller.Compute(history, &report));
+      learning[i].push_back(controller.learning_active());
+      ASSERT_TRUE(inputs[i].back().allFinite());
+      sim.Step(inputs[i].back());
+    }
+  }
+  for (size_t k = 0; k < inputs[0].size(); ++k) {
+    EXPECT_EQ(inputs[1][k][0], inputs[0][k][0]) << "step " << k;
+    EXPECT_EQ(inputs[1][k][1], inputs[0][k][1]) << "step " << k;
+    // The first fit started at the fill (stage kWindow) was discarded at the
+    // jump; the obstacle's window fills again kWindow stages after it, and
+    // that fit is due kDelay stages later.
+    const int k_learns = kJump + kWindow + kDelay;
+    EXPECT_EQ(learning[0][k], static_cast<int>(k) >= k_learns) << "step " << k;
+  }
+}
+
+TEST(MpcControllerOptions, RejectsAFitDelayBelowZeroOrNotBelowTheRefitPeriod) {
+  MpcController::Options o;
+  std::string error;
+  o.fit_delay = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("fit_delay must be >= 0"), std::string::npos) << error;
+  o.fit_delay = 5;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
+  o.refit_every = 5;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("must be below refit_every"), std::string::npos)
+      << error;
+  o.refit_every = 6;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
 }
 
 TEST(MpcControllerOptions, RejectsAWindowBelowTwo) {

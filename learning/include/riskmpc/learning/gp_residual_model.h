@@ -52,6 +52,9 @@ class GpResidualModel final : public StochasticModel {
   ~GpResidualModel() override;
   GpResidualModel(const GpResidualModel&) = delete;
   GpResidualModel& operator=(const GpResidualModel&) = delete;
+  // An independent copy, fitted as this one is (for a fit that runs on
+  // another thread while this model goes on predicting).
+  std::unique_ptr<GpResidualModel> Clone() const;
 
   // data.inputs M x 6 ([x, u]), data.targets M x 4 (residuals). With
   // learn_hyperparameters, maximises the likelihood first (the closed loop

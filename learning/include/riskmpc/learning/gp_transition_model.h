@@ -56,6 +56,9 @@ class GpTransitionModel final : public StochasticModel {
   ~GpTransitionModel() override;
   GpTransitionModel(const GpTransitionModel&) = delete;
   GpTransitionModel& operator=(const GpTransitionModel&) = delete;
+  // An independent copy, fitted as this one is (for a fit that runs on
+  // another thread while this model goes on predicting).
+  std::unique_ptr<GpTransitionModel> Clone() const;
 
   // data.inputs M x 4 (states), data.targets M x 4 (increments or next
   // states, per learn_increments; only learned_outputs columns are used).

@@ -63,6 +63,10 @@ struct MethodSettings {
   // MpcController::Options::shift_multipliers (off in the presets; ablation
   // --shift_multipliers for a study).
   bool shift_multipliers = false;
+  // MpcController::Options::fit_delay: stages each hyperparameter fit runs in
+  // the background before the controller takes it up (0 in the presets: it
+  // fits within the stage; ablation --fit_delay for a study).
+  int fit_delay = 0;
 
   // False for a value out of range or a name the solvers do not know, with
   // a message that begins with the field's name ("epsilon: ...").

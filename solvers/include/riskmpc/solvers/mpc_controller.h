@@ -6,7 +6,9 @@
 //      what the paper's code does before its window fills);
 //   2. when the window first fills, fit the GP hyperparameters (ego residual
 //      and obstacle motion), then slide the window by one transition per
-//      stage (O(M^2)); optional refits every `refit_every` stages;
+//      stage (O(M^2)); optional refits every `refit_every` stages; with
+//      `fit_delay` > 0 each fit runs on a thread of its own and its result is
+//      taken up that many stages later;
 //   3. forecast each obstacle over the horizon outside the optimizer;
 //   4. solve the MPC problem warm-started from the shifted previous plan;
 //   5. apply u_0 if the solve is usable, else the documented fallback: the
@@ -28,6 +30,7 @@
 #include "riskmpc/core/kinematic_bicycle.h"
 #include "riskmpc/core/reference_path.h"
 #include "riskmpc/core/safety_loss.h"
+#include "riskmpc/learning/gp_dataset.h"
 #include "riskmpc/learning/gp_residual_model.h"
 #include "riskmpc/learning/gp_transition_model.h"
 #include "riskmpc/propagation/propagator.h"
@@ -47,6 +50,19 @@ class MpcController final : public Controller {
     bool learning = true;  // false: nominal model only (Vanilla-MPC)
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
+    // Stages (those that add a transition to the windows) a hyperparameter
+    // fit, at the windows' filling and at each scheduled refit, has on a
+    // thread of its own before its result is used.
+    // Meanwhile the controller goes on: with the nominal MPC before the first
+    // fit, with the hyperparameters it has at a refit. At the stage it is due
+    // the fit is waited for if it has not ended, and its models, slid by the
+    // transitions since, replace the controller's: on the same history they
+    // are those a fit within its stage would have by then, to the bit. A
+    // failed fit leaves the models as they were. So the closed loop does not
+    // depend on the thread's speed, and the fit's time leaves the control
+    // steps when the stages' period covers it. 0 (the presets): the fit runs
+    // within its stage. With refits, refit_every must exceed it.
+    int fit_delay = 0;
     // A plan whose risk-constraint violation is at most this is applied
     // [m^2 of safety loss]; 0.05 m^2 is 5 mm of distance at r = 5 m. Its
     // lane-corridor violation may exceed the one the car has now by at most
@@ -85,16 +101,48 @@ class MpcController final : public Controller {
   };
 
   explicit MpcController(Options options);
+  ~MpcController() override;  // waits for a fit still running
+  MpcController(const MpcController&) = delete;
+  MpcController& operator=(const MpcController&) = delete;
   std::string name() const override { return options_.name; }
   bool Reset(const Scenario& scenario, std::string* error) override;
   Input Compute(const std::vector<Observation>& history,
                 StageReport* report) override;
 
   bool learning_active() const { return learning_active_; }
+  // The learned models, for inspection: the ego residual (null before
+  // Reset) and one per obstacle (after the first observation of two).
+  const GpResidualModel* ego_model() const { return ego_gp_.get(); }
+  int num_obstacle_models() const {
+    return static_cast<int>(obstacle_gps_.size());
+  }
+  const GpTransitionModel& obstacle_model(int j) const {
+    return *obstacle_gps_[j];
+  }
   const Options& options() const { return options_; }
 
  private:
+  // The learning windows as datasets.
+  struct Windows {
+    GpDataset ego;
+    std::vector<GpDataset> obstacles;
+  };
+  // A hyperparameter fit running on its own thread (fit_delay > 0).
+  struct PendingFit;
+
   void Learn(const std::vector<Observation>& history, StageReport* report);
+  Windows CurrentWindows() const;
+  // Fits ego and obstacles[j] to the windows; on failure appends to
+  // *message why and returns false.
+  static bool FitModels(
+      const Windows& windows, bool learn_hyperparameters, GpResidualModel* ego,
+      const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
+      std::string* message);
+  void StartPendingFit(StageReport* report);
+  // Waits for the pending fit and, unless it failed or the windows were
+  // reset since it started (or are not full), takes its models, slid by the
+  // transitions since. True when it did.
+  bool FinishPendingFit(bool windows_full, StageReport* report);
   bool ForecastObstacles(const Observation& obs, bool learned,
                          std::vector<ObstacleForecast>* out,
                          std::string* error) const;
@@ -121,6 +169,7 @@ class MpcController final : public Controller {
   std::vector<std::deque<ObstacleState>> obs_inputs_, obs_targets_;
   bool learning_active_ = false;
   int stages_since_fit_ = 0;
+  std::unique_ptr<PendingFit> pending_fit_;
 
   Eigen::VectorXd z_;       // last plan (decision variables)
   bool have_plan_ = false;  // z_ was accepted
