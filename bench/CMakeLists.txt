@@ -12,7 +12,7 @@ foreach(subject gp propagation risk mpc)
       set(smoke_filter "")
       if(subject STREQUAL "mpc")
         set(smoke_filter
-            "--benchmark_filter=BM_Propagate/ut/K:10|BM_Solve/ut/.*/(ceres_al|sqp)/K:30/M:50|BM_Solve/ut/dr_cvar_bound/sqp/pulling_away_car/K:30|BM_ControlStep/vanilla-mpc|BM_WindowFillStep/dr-ut-mpc/threads:2|BM_ReferenceProjection")
+            "--benchmark_filter=BM_Propagate/ut/K:10|BM_Solve/ut/.*/(ceres_al|sqp)/K:30/M:50|BM_Solve/ut/dr_cvar_bound/sqp/pulling_away_car/K:30|BM_ControlStep/vanilla-mpc|BM_WindowFillStep/dr-ut-mpc/(threads:2|paced)|BM_ReferenceProjection")
       endif()
       add_test(NAME ${subject}_benchmark_smoke
                COMMAND ${subject}_benchmark --benchmark_min_time=0.01 ${smoke_filter})

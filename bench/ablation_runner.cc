@@ -333,6 +333,7 @@ void RunSettingsToJson(const AblationReport& report, Json* j) {
   (*j)["sqp_qp_solver"] = m.sqp_qp_solver;
   (*j)["shift_multipliers"] = m.shift_multipliers;
   (*j)["fit_delay"] = m.fit_delay;
+  (*j)["refit_every"] = m.refit_every;
 }
 
 // The defaults for keys that files written before them do not have.
@@ -361,6 +362,7 @@ MethodSettings MethodSettingsFromJson(const Json& c) {
   m.shift_multipliers =
       c.value("shift_multipliers", defaults.shift_multipliers);
   m.fit_delay = c.value("fit_delay", defaults.fit_delay);
+  m.refit_every = c.value("refit_every", defaults.refit_every);
   return m;
 }
 
@@ -401,6 +403,9 @@ std::string DescribeMethodSettings(const MethodSettings& m) {
   if (m.fit_delay > 0) {
     os << ", hyperparameter fits in the background, taken up " << m.fit_delay
        << " stages on";
+  }
+  if (m.refit_every > 0) {
+    os << ", hyperparameters refitted every " << m.refit_every << " stages";
   }
   return os.str();
 }
@@ -484,7 +489,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "ceres_trust_region",
       "ceres_linear_solver",
       "sqp_qp_solver",
-      "fit_delay"};
+      "fit_delay",
+      "refit_every"};
   // The Ceres settings named by string, each flag with its field.
   static const std::map<std::string, std::string CeresSettings::*> kCeresNames =
       {{"ceres_line_search_interpolation",
@@ -586,6 +592,9 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (!ParseIntFlag(name, value, &o.steps, err)) return false;
     } else if (name == "fit_delay") {
       if (!ParseIntFlag(name, value, &o.method_settings.fit_delay, err))
+        return false;
+    } else if (name == "refit_every") {
+      if (!ParseIntFlag(name, value, &o.method_settings.refit_every, err))
         return false;
     } else if (name == "min_lengthscale") {
       if (!ParseDoubleFlag(name, value, &o.method_settings.min_lengthscale,
@@ -713,6 +722,10 @@ prints per-method statistics in the style of the paper's Table I.
                              starts, the nominal MPC driving until the first
                              (default 0, the presets': the fit runs within
                              its stage; a study)
+  --refit_every=R            refit the GP hyperparameters every R stages
+                             after the first fit (default 0, the presets'
+                             and the paper's: one fit; R > --fit_delay; a
+                             study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -382,6 +383,68 @@ void BM_WindowFillStep(benchmark::State& state, std::string method,
   state.counters["fill_learn_ms"] = median(learn_ms);
 }
 
+// The steps around the windows' filling at the scenario's real-time pace,
+// with the hyperparameter fit in the background and taken up `fit_delay`
+// stages on (MethodSettings::fit_delay; other iterates than the presets',
+// whose fit runs within its stage): steps 0 to 44 run back to back, then
+// each step starts one control period (ts) after the one before, as on the
+// car, so that the fit has the periods to itself on the other core. Seed 3;
+// counters (medians over the benchmark's iterations): the step that starts
+// the fit, the step that takes it up (with any wait for it), and the
+// slowest of the paced steps 45 to 64.
+void BM_PacedWindowFill(benchmark::State& state, std::string method,
+                        int fit_delay) {
+  std::string error;
+  auto scenario = LoadScenario("intersection_left_turn", &error);
+  if (!scenario) Die(error);
+  MethodSpec spec;
+  if (!ParseMethod(method, &spec, &error)) Die(error);
+  spec.settings.fit_delay = fit_delay;
+  constexpr int kFirstPaced = 45, kSteps = 65;
+  const auto period = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(scenario->ts));
+  std::vector<double> start_ms, take_up_ms, worst_ms;
+  for (auto _ : state) {
+    std::unique_ptr<Controller> controller = CreateController(spec, &error);
+    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
+    Simulator sim(*scenario, 3);
+    std::vector<Observation> history;
+    std::vector<double> ms(kSteps, 0.0);
+    int first_learning = -1;
+    auto next = std::chrono::steady_clock::now();
+    for (int t = 0; t < kSteps; ++t) {
+      if (t >= kFirstPaced) {
+        std::this_thread::sleep_until(next);
+        next += period;
+      }
+      history.push_back(sim.Observe());
+      StageReport report;
+      const auto start = std::chrono::steady_clock::now();
+      if (t == kFirstPaced - 1) next = start + period;
+      const Input u = controller->Compute(history, &report);
+      ms[t] = std::chrono::duration<double, std::milli>(
+                  std::chrono::steady_clock::now() - start)
+                  .count();
+      if (report.learning && first_learning < 0) first_learning = t;
+      sim.Step(u);
+    }
+    if (first_learning - fit_delay < kFirstPaced) {
+      Die("the fit was taken up at step " + std::to_string(first_learning) +
+          ", before the paced steps end it");
+    }
+    start_ms.push_back(ms[first_learning - fit_delay]);
+    take_up_ms.push_back(ms[first_learning]);
+    worst_ms.push_back(*std::max_element(ms.begin() + kFirstPaced, ms.end()));
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  state.counters["fit_start_step_ms"] = median(start_ms);
+  state.counters["take_up_step_ms"] = median(take_up_ms);
+  state.counters["worst_paced_step_ms"] = median(worst_ms);
+}
+
 // The reference path's projection as a control step asks for it: the
 // corridor at each stage of a K = 30 horizon along the intersection's
 // 2600-segment path (the MPC controller projects K + 1 points per step).
@@ -547,6 +610,11 @@ void RegisterAll() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(3);
   }
+  // The same fill with the fit in the background, at the real-time pace.
+  benchmark::RegisterBenchmark("BM_WindowFillStep/dr-ut-mpc/paced/fit_delay:5",
+                               BM_PacedWindowFill, "dr-ut-mpc", 5)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(3);
   // A study (other iterates): the warm start's multipliers shifted by one
   // stage with the plan.
   MethodSettings shifted;

@@ -55,8 +55,9 @@ def ablation_flags(published):
         flags.append(f"--sqp_qp_solver={qp}")
     if published.get("shift_multipliers", False):
         flags.append("--shift_multipliers")
-    if published.get("fit_delay", 0):
-        flags.append(f"--fit_delay={published['fit_delay']}")
+    for key in ("fit_delay", "refit_every"):
+        if published.get(key, 0):
+            flags.append(f"--{key}={published[key]}")
     return flags
 
 

@@ -265,6 +265,13 @@ def render(raw, args):
         v = tuple(counters(report, name, k) for k in ("fill_step_ms", "fill_learn_ms"))
         return None if None in v else v
     fill1, fill2 = fill(1), fill(2)
+    # The same fill with the fit in the background (fit_delay 5), the steps
+    # around it at the scenario's pace: the step that starts the fit, the one
+    # that takes it up, and the slowest paced step.
+    paced = tuple(counters(raw.get("mpc_fill", {"benchmarks": []}),
+                           "BM_WindowFillStep/dr-ut-mpc/paced/fit_delay:5/iterations:3", k)
+                  for k in ("fit_start_step_ms", "take_up_step_ms", "worst_paced_step_ms"))
+    paced = None if None in paced else paced
     p30 = g("BM_Propagate/ut/K:30/M:50")
     p60 = g("BM_Propagate/ut/K:60/M:50")
     p200 = g("BM_Propagate/ut/K:30/M:200")
@@ -304,7 +311,13 @@ def render(raw, args):
         "| (not a target) the slowest step of a learned run, the one at which the windows fill and the GP "
         "hyperparameters are fitted (DR-UT-MPC, seed 3), with the fit on one and on two threads (the same closed loop) | "
         f"{fill1[0]:.2f} ms (fit {fill1[1]:.2f} ms) / {fill2[0]:.2f} ms (fit {fill2[1]:.2f} ms) = {ratio(fill1[0], fill2[0])}x | - |"
-    ] if fill1 and fill2 else []) + [
+    ] if fill1 and fill2 else []) + ([
+        "| (not a target; a study, other iterates) the same with the fit on a thread of its own, taken up 5 "
+        "stages (0.5 s) after it starts (`fit_delay` 5), the steps 45 to 64 one control period apart as on the car | "
+        f"the step that starts the fit {paced[0]:.2f} ms, the one that takes it up {paced[1]:.2f} ms, "
+        f"the slowest paced step {paced[2]:.2f} ms ({verdict(paced[2] <= 100.0)} at the 100 ms period)"
+        + (f", against {fill1[0]:.2f} ms for the step that fits within it" if fill1 else "") + " | - |"
+    ] if paced else []) + [
         f"| (not a target; a study, other iterates) the two with {text} | {ms(d)} / {ms(v)} = {ratio(d, v)}x; DR-UT-MPC {ratio(d, dr)}x its step with the presets' settings | - |"
         for text, d, v in study if d is not None
     ] + [

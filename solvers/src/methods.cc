@@ -194,6 +194,14 @@ bool MethodSettings::IsValid(std::string* error) const {
   if (fit_delay < 0) {
     return fail("fit_delay must be >= 0, got " + std::to_string(fit_delay));
   }
+  if (refit_every < 0) {
+    return fail("refit_every must be >= 0, got " + std::to_string(refit_every));
+  }
+  if (refit_every > 0 && fit_delay >= refit_every) {
+    return fail("fit_delay (" + std::to_string(fit_delay) +
+                ") must be below refit_every (" + std::to_string(refit_every) +
+                ")");
+  }
   return true;
 }
 
@@ -213,6 +221,7 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.solver_options.sqp_qp_solver = settings.sqp_qp_solver;
   o.shift_multipliers = settings.shift_multipliers;
   o.fit_delay = settings.fit_delay;
+  o.refit_every = settings.refit_every;
   o.learning = spec.learning;
   o.ego_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;

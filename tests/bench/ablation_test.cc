@@ -144,6 +144,11 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_EQ(o.method_settings.fit_delay, 0);
   EXPECT_EQ(o.method_settings.fit_delay, MethodSettings().fit_delay);
   EXPECT_EQ(o.method_settings.fit_delay, MpcController::Options().fit_delay);
+  // One fit, as the paper's.
+  EXPECT_EQ(o.method_settings.refit_every, 0);
+  EXPECT_EQ(o.method_settings.refit_every, MethodSettings().refit_every);
+  EXPECT_EQ(o.method_settings.refit_every,
+            MpcController::Options().refit_every);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -175,7 +180,8 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "--sqp_qp_solver=interior_point",
                                   "--shift_multipliers",
                                   "--fit_delay",
-                                  "4"},
+                                  "4",
+                                  "--refit_every=30"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -200,6 +206,7 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_EQ(o.method_settings.sqp_qp_solver, "interior_point");
   EXPECT_TRUE(o.method_settings.shift_multipliers);
   EXPECT_EQ(o.method_settings.fit_delay, 4);
+  EXPECT_EQ(o.method_settings.refit_every, 30);
 }
 
 TEST(ParseAblationFlags, ReadsTheRiskParameters) {
@@ -497,7 +504,8 @@ TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
       ", theta 2",
       ", sqp's QP solver interior_point",
       ", multipliers shifted by one stage",
-      ", hyperparameter fits in the background, taken up 5 stages on"};
+      ", hyperparameter fits in the background, taken up 5 stages on",
+      ", hyperparameters refitted every 40 stages"};
   for (const std::string& phrase : phrases) {
     EXPECT_EQ(presets.find(phrase), std::string::npos) << phrase;
   }
@@ -508,6 +516,7 @@ TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
   m.sqp_qp_solver = "interior_point";
   m.shift_multipliers = true;
   m.fit_delay = 5;
+  m.refit_every = 40;
   const std::string study = ReportToMarkdown(report, true);
   // In this order, right after the presets' heading, and nowhere else.
   std::string expected = presets_heading;
@@ -761,6 +770,19 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
   EXPECT_EQ(report.method_settings.fit_delay, 0);
+  const std::string r1 = TempPath("r1.json");
+  ASSERT_EQ(
+      RunMain(With(args, {"--refit_every=9", "--shard=1/2", "--output=" + r1}))
+          .code,
+      0);
+  EXPECT_FALSE(MergeShardFiles({s0, r1}, &report, &error));
+  EXPECT_NE(error.find("refit_every"), std::string::npos) << error;
+  report = AblationReport();
+  report.method_settings.refit_every = 9;
+  ASSERT_TRUE(MergeShardTexts(without({"refit_every"}),
+                              {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_EQ(report.method_settings.refit_every, 0);
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;
@@ -986,6 +1008,31 @@ TEST(AblationMain, PassesTheFitDelayToTheController) {
   const Result bad = RunMain({"--fit_delay=-1", "--methods=dr-ut-mpc"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--fit_delay must be >= 0"), std::string::npos)
+      << bad.err;
+}
+
+TEST(AblationMain, PassesTheRefitPeriodToTheController) {
+  // The window fills at stage 50 and the hyperparameters are refitted at
+  // 55, within the stage or taken up 2 stages on: new hyperparameters
+  // change the plans after, and the two refits give different runs. The
+  // report records the period; one not above the delay is refused.
+  const nlohmann::json once = ShortLearnedRun({});
+  const nlohmann::json refit = ShortLearnedRun({"--refit_every=5"});
+  const nlohmann::json delayed =
+      ShortLearnedRun({"--refit_every=5", "--fit_delay=2"});
+  EXPECT_EQ(once["refit_every"], 0);
+  EXPECT_EQ(refit["refit_every"], 5);
+  EXPECT_EQ(delayed["fit_delay"], 2);
+  const auto cost = [](const nlohmann::json& j) {
+    return j["results"][0]["runs_detail"][0]["total_cost"];
+  };
+  EXPECT_NE(cost(once), cost(refit));
+  EXPECT_NE(cost(refit), cost(delayed));
+  const Result bad =
+      RunMain({"--refit_every=3", "--fit_delay=3", "--methods=dr-ut-mpc"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--fit_delay (3) must be below refit_every (3)"),
+            std::string::npos)
       << bad.err;
 }
 

@@ -258,6 +258,34 @@ class WindowFillStep(unittest.TestCase):
             self.study(render(raw_run()))
 
 
+class PacedWindowFill(unittest.TestCase):
+    def study(self, page):
+        return row(page, "| (not a target; a study, other iterates) the same with the fit on a thread")
+
+    def paced(self, worst):
+        return bench("BM_WindowFillStep/dr-ut-mpc/paced/fit_delay:5/iterations:3", 1.0, "ms",
+                     fit_start_step_ms=3.0, take_up_step_ms=20.0, worst_paced_step_ms=worst)
+
+    def test_gives_the_three_steps_against_the_fill_within_the_stage(self):
+        raw = raw_run()
+        name = "BM_WindowFillStep/dr-ut-mpc/threads:1/iterations:3"
+        raw["mpc_fill"] = {"benchmarks": [
+            bench(name, 1.0, "ms", fill_step_ms=250.0, fill_learn_ms=230.0), self.paced(40.0)]}
+        self.assertIn("| the step that starts the fit 3.00 ms, the one that takes it up 20.00 ms, the "
+                      "slowest paced step 40.00 ms (met at the 100 ms period), against 250.00 ms for "
+                      "the step that fits within it | - |", self.study(render(raw)))
+
+    def test_says_not_met_past_the_period_and_stands_alone(self):
+        raw = raw_run()
+        raw["mpc_fill"] = {"benchmarks": [self.paced(120.0)]}
+        self.assertIn("slowest paced step 120.00 ms (**not met** at the 100 ms period) | - |",
+                      self.study(render(raw)))
+
+    def test_is_left_out_without_its_benchmark(self):
+        with self.assertRaises(AssertionError):
+            self.study(render(raw_run()))
+
+
 class ShiftedMultipliers(unittest.TestCase):
     def study(self, page):
         return row(page, "| (not a target; a study, other iterates) the warm start's multipliers shifted")

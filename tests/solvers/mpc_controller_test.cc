@@ -431,7 +431,13 @@ TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
                 "ceres: "},
                {[](MethodSettings* m) { m->sqp_qp_solver = "simplex"; },
                 "sqp_qp_solver: "},
-               {[](MethodSettings* m) { m->fit_delay = -2; }, "fit_delay "}};
+               {[](MethodSettings* m) { m->fit_delay = -2; }, "fit_delay "},
+               {[](MethodSettings* m) { m->refit_every = -1; }, "refit_every "},
+               {[](MethodSettings* m) {
+                  m->refit_every = 4;
+                  m->fit_delay = 4;
+                },
+                "fit_delay (4) must be below refit_every (4)"}};
   std::string error;
   EXPECT_TRUE(MethodSettings().IsValid(&error)) << error;
   MethodSettings study;  // every field away from its default, all valid
@@ -442,6 +448,7 @@ TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
   study.sqp_qp_solver = "interior_point";
   study.shift_multipliers = true;
   study.fit_delay = 3;
+  study.refit_every = 4;
   EXPECT_TRUE(study.IsValid(&error)) << error;
   for (const auto& [change, prefix] : cases) {
     MethodSpec spec;

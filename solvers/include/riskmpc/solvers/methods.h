@@ -67,6 +67,10 @@ struct MethodSettings {
   // the background before the controller takes it up (0 in the presets: it
   // fits within the stage; ablation --fit_delay for a study).
   int fit_delay = 0;
+  // MpcController::Options::refit_every: stages between hyperparameter
+  // refits after the first fit (0 in the presets, the paper's: one fit;
+  // ablation --refit_every for a study). Above fit_delay when set.
+  int refit_every = 0;
 
   // False for a value out of range or a name the solvers do not know, with
   // a message that begins with the field's name ("epsilon: ...").
