@@ -40,6 +40,12 @@ namespace {
   std::abort();
 }
 
+// The middle value (of an even count, the upper of the two); 0 for none.
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
 // The solvers' split of their time (SolverSummary), summed over solves in
 // milliseconds: the evaluations and the linear algebra. The latter is
 // unreported (-1) once a solve that ran did not report it; a stage that
@@ -375,12 +381,8 @@ void BM_WindowFillStep(benchmark::State& state, std::string method,
     fill_ms.push_back(step_ms);
     learn_ms.push_back(most_learn_ms);
   }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-  };
-  state.counters["fill_step_ms"] = median(fill_ms);
-  state.counters["fill_learn_ms"] = median(learn_ms);
+  state.counters["fill_step_ms"] = Median(fill_ms);
+  state.counters["fill_learn_ms"] = Median(learn_ms);
 }
 
 // The steps around the windows' filling at the scenario's real-time pace,
@@ -436,13 +438,9 @@ void BM_PacedWindowFill(benchmark::State& state, std::string method,
     take_up_ms.push_back(ms[first_learning]);
     worst_ms.push_back(*std::max_element(ms.begin() + kFirstPaced, ms.end()));
   }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-  };
-  state.counters["fit_start_step_ms"] = median(start_ms);
-  state.counters["take_up_step_ms"] = median(take_up_ms);
-  state.counters["worst_paced_step_ms"] = median(worst_ms);
+  state.counters["fit_start_step_ms"] = Median(start_ms);
+  state.counters["take_up_step_ms"] = Median(take_up_ms);
+  state.counters["worst_paced_step_ms"] = Median(worst_ms);
 }
 
 // The reference path's projection as a control step asks for it: the
