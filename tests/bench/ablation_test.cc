@@ -1012,22 +1012,54 @@ TEST(AblationMain, PassesTheFitDelayToTheController) {
 }
 
 TEST(AblationMain, PassesTheRefitPeriodToTheController) {
-  // The window fills at stage 50 and the hyperparameters are refitted at
-  // 55, within the stage or taken up 2 stages on: new hyperparameters
-  // change the plans after, and the two refits give different runs. The
-  // report records the period; one not above the delay is refused.
-  const nlohmann::json once = ShortLearnedRun({});
-  const nlohmann::json refit = ShortLearnedRun({"--refit_every=5"});
-  const nlohmann::json delayed =
-      ShortLearnedRun({"--refit_every=5", "--fit_delay=2"});
+  // The windows fill at stage 50 and, every 5 stages after the first fit,
+  // the hyperparameters are refitted; the car crosses, so its forecast
+  // changes with them. Refitted within the stage, the forecasts are those
+  // of the single fit up to stage 54 and differ from stage 55 on; with the
+  // fits taken up 2 stages on (the first at 52) the refit starts at 55 and
+  // is taken up at 57. The report records the period; one not above the
+  // delay is refused.
+  auto run = [](const std::vector<std::string>& extra, const std::string& tag,
+                nlohmann::json* report) {
+    const std::string dir = TempPath("refit_" + tag);
+    const std::vector<std::string> args = {"--methods=dr-ut-mpc@sqp:2",
+                                           "--seeds=1",
+                                           "--steps=62",
+                                           "--format=json",
+                                           "--quiet",
+                                           "--no_timing",
+                                           "--trajectories=" + dir};
+    const Result r = RunMain(With(args, extra));
+    EXPECT_EQ(r.code, 0) << r.err;
+    *report = nlohmann::json::parse(r.out);
+    std::vector<nlohmann::json> forecasts;
+    std::istringstream log(
+        ReadFile(dir + "/" + TrajectoryFileName("dr-ut-mpc@sqp:2", 0)));
+    for (std::string line; std::getline(log, line);) {
+      forecasts.push_back(nlohmann::json::parse(line)["predicted_obstacles"]);
+    }
+    EXPECT_EQ(forecasts.size(), 62u) << tag;
+    return forecasts;
+  };
+  auto first_difference = [](const std::vector<nlohmann::json>& a,
+                             const std::vector<nlohmann::json>& b) {
+    for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) {
+      if (a[k] != b[k]) return static_cast<int>(k);
+    }
+    return -1;
+  };
+  nlohmann::json once, refit, delayed_once, delayed_refit;
+  const auto f_once = run({}, "once", &once);
+  const auto f_refit = run({"--refit_every=5"}, "refit", &refit);
+  const auto f_delayed_once = run({"--fit_delay=2"}, "delayed", &delayed_once);
+  const auto f_delayed_refit = run({"--fit_delay=2", "--refit_every=5"},
+                                   "delayed_refit", &delayed_refit);
   EXPECT_EQ(once["refit_every"], 0);
   EXPECT_EQ(refit["refit_every"], 5);
-  EXPECT_EQ(delayed["fit_delay"], 2);
-  const auto cost = [](const nlohmann::json& j) {
-    return j["results"][0]["runs_detail"][0]["total_cost"];
-  };
-  EXPECT_NE(cost(once), cost(refit));
-  EXPECT_NE(cost(refit), cost(delayed));
+  EXPECT_EQ(delayed_refit["refit_every"], 5);
+  EXPECT_EQ(delayed_refit["fit_delay"], 2);
+  EXPECT_EQ(first_difference(f_once, f_refit), 55);
+  EXPECT_EQ(first_difference(f_delayed_once, f_delayed_refit), 57);
   const Result bad =
       RunMain({"--refit_every=3", "--fit_delay=3", "--methods=dr-ut-mpc"});
   EXPECT_EQ(bad.code, 2);
