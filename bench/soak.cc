@@ -11,6 +11,8 @@
 //
 //   build/bench/soak --steps=20000          # scripts/soak.sh
 //   build/bench/soak --steps=2000 --dr_every=2 --max_growth_mb=8
+//   build/bench/soak --dr_every=1 --fit_delay=5 --refit_every=50
+//       # dr-ut-mpc's fits in the background (MethodSettings), every run
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,6 +38,9 @@ struct SoakOptions {
   int dr_every = 5;              // every k-th run uses dr-ut-mpc; 0: never
   double warmup_fraction = 0.2;  // memory baseline taken after this share
   double max_growth_mb = 16.0;   // allowed VmRSS growth after warm-up
+  // dr-ut-mpc's MethodSettings::fit_delay and refit_every (the presets': 0).
+  int fit_delay = 0;
+  int refit_every = 0;
   std::vector<std::string> scenarios = {"static_obstacle",
                                         "intersection_left_turn"};
   int run_steps = 200;  // steps per closed loop
@@ -75,6 +80,12 @@ bool ParseFlags(int argc, char** argv, SoakOptions* o, std::string* error) {
     } else if (key == "--run_steps") {
       if (std::isnan(v = number(1))) return false;
       o->run_steps = static_cast<int>(v);
+    } else if (key == "--fit_delay") {
+      if (std::isnan(v = number(0))) return false;
+      o->fit_delay = static_cast<int>(v);
+    } else if (key == "--refit_every") {
+      if (std::isnan(v = number(0))) return false;
+      o->refit_every = static_cast<int>(v);
     } else {
       *error = "unknown flag '" + a + "'";
       return false;
@@ -140,8 +151,12 @@ int Soak(const SoakOptions& o) {
     MethodSpec spec;
     std::string error;
     std::unique_ptr<Controller> c;
-    if (!ParseMethod(method, &spec, &error) ||
-        !(c = CreateController(spec, &error))) {
+    bool parsed = ParseMethod(method, &spec, &error);
+    if (spec.learning) {
+      spec.settings.fit_delay = o.fit_delay;
+      spec.settings.refit_every = o.refit_every;
+    }
+    if (!parsed || !(c = CreateController(spec, &error))) {
       std::cerr << "soak: " << method << ": " << error << "\n";
       return 2;
     }
@@ -228,7 +243,8 @@ int main(int argc, char** argv) {
   if (!riskmpc::ParseFlags(argc, argv, &options, &error)) {
     std::cerr << "soak: " << error << "\n"
               << "usage: soak [--steps=N] [--dr_every=K] [--run_steps=N] "
-                 "[--warmup_fraction=F] [--max_growth_mb=MB]\n";
+                 "[--warmup_fraction=F] [--max_growth_mb=MB] [--fit_delay=D] "
+                 "[--refit_every=R]\n";
     return 2;
   }
   return riskmpc::Soak(options);
