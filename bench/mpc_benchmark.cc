@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -344,6 +345,41 @@ void BM_ControlStep(benchmark::State& state, std::string method,
   split.Report(static_cast<double>(n), &state);
 }
 
+// One step of a timed closed loop: its wall time in Compute, its learning
+// time, and whether it planned with the learned models.
+struct TimedStep {
+  double ms = 0.0;
+  double learn_ms = 0.0;
+  bool learning = false;
+};
+
+// The first `steps` steps of seed 3 of the scenario, as BM_ControlStep, each
+// timed; before_step(t), when given, runs before step t (a pace).
+std::vector<TimedStep> TimeSteps(
+    const Scenario& scenario, const MethodSpec& spec, int steps,
+    const std::function<void(int)>& before_step = nullptr) {
+  std::string error;
+  std::unique_ptr<Controller> controller = CreateController(spec, &error);
+  if (!controller || !controller->Reset(scenario, &error)) Die(error);
+  Simulator sim(scenario, 3);
+  std::vector<Observation> history;
+  std::vector<TimedStep> timed(steps);
+  for (int t = 0; t < steps; ++t) {
+    if (before_step) before_step(t);
+    history.push_back(sim.Observe());
+    StageReport report;
+    const auto start = std::chrono::steady_clock::now();
+    const Input u = controller->Compute(history, &report);
+    timed[t].ms = std::chrono::duration<double, std::milli>(
+                      std::chrono::steady_clock::now() - start)
+                      .count();
+    timed[t].learn_ms = 1e3 * report.learn_time_s;
+    timed[t].learning = report.learning;
+    sim.Step(u);
+  }
+  return timed;
+}
+
 // The step at which the windows fill and the GP hyperparameters are fitted
 // (the slowest of every learned run, docs/performance.md), with the fits on
 // `threads` threads (MethodSpec::learning_threads; the same closed loop for
@@ -359,27 +395,14 @@ void BM_WindowFillStep(benchmark::State& state, std::string method,
   spec.learning_threads = threads;
   std::vector<double> fill_ms, learn_ms;
   for (auto _ : state) {
-    std::unique_ptr<Controller> controller = CreateController(spec, &error);
-    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
-    Simulator sim(*scenario, 3);
-    std::vector<Observation> history;
-    double step_ms = 0.0, most_learn_ms = -1.0;
-    for (int t = 0; t < 56; ++t) {
-      history.push_back(sim.Observe());
-      StageReport report;
-      const auto start = std::chrono::steady_clock::now();
-      const Input u = controller->Compute(history, &report);
-      const double ms = std::chrono::duration<double, std::milli>(
-                            std::chrono::steady_clock::now() - start)
-                            .count();
-      if (1e3 * report.learn_time_s > most_learn_ms) {
-        most_learn_ms = 1e3 * report.learn_time_s;
-        step_ms = ms;
-      }
-      sim.Step(u);
+    const std::vector<TimedStep> steps = TimeSteps(*scenario, spec, 56);
+    // The first step with the most learning time (the fit).
+    const TimedStep* fill = &steps[0];
+    for (const TimedStep& s : steps) {
+      if (s.learn_ms > fill->learn_ms) fill = &s;
     }
-    fill_ms.push_back(step_ms);
-    learn_ms.push_back(most_learn_ms);
+    fill_ms.push_back(fill->ms);
+    learn_ms.push_back(fill->learn_ms);
   }
   state.counters["fill_step_ms"] = Median(fill_ms);
   state.counters["fill_learn_ms"] = Median(learn_ms);
@@ -407,36 +430,32 @@ void BM_PacedWindowFill(benchmark::State& state, std::string method,
       std::chrono::duration<double>(scenario->ts));
   std::vector<double> start_ms, take_up_ms, worst_ms;
   for (auto _ : state) {
-    std::unique_ptr<Controller> controller = CreateController(spec, &error);
-    if (!controller || !controller->Reset(*scenario, &error)) Die(error);
-    Simulator sim(*scenario, 3);
-    std::vector<Observation> history;
-    std::vector<double> ms(kSteps, 0.0);
+    std::chrono::steady_clock::time_point next;
+    auto pace = [&](int t) {
+      if (t == kFirstPaced - 1) next = std::chrono::steady_clock::now();
+      if (t < kFirstPaced) return;
+      next += period;
+      std::this_thread::sleep_until(next);
+    };
+    const std::vector<TimedStep> steps =
+        TimeSteps(*scenario, spec, kSteps, pace);
     int first_learning = -1;
-    auto next = std::chrono::steady_clock::now();
-    for (int t = 0; t < kSteps; ++t) {
-      if (t >= kFirstPaced) {
-        std::this_thread::sleep_until(next);
-        next += period;
-      }
-      history.push_back(sim.Observe());
-      StageReport report;
-      const auto start = std::chrono::steady_clock::now();
-      if (t == kFirstPaced - 1) next = start + period;
-      const Input u = controller->Compute(history, &report);
-      ms[t] = std::chrono::duration<double, std::milli>(
-                  std::chrono::steady_clock::now() - start)
-                  .count();
-      if (report.learning && first_learning < 0) first_learning = t;
-      sim.Step(u);
+    for (int t = 0; t < kSteps && first_learning < 0; ++t) {
+      if (steps[t].learning) first_learning = t;
     }
-    if (first_learning - fit_delay < kFirstPaced) {
-      Die("the fit was taken up at step " + std::to_string(first_learning) +
-          ", before the paced steps end it");
+    // (No learning step at all gives a start below 0.)
+    const int fit_start = first_learning - fit_delay;
+    if (fit_start < kFirstPaced) {
+      Die("the fit taken up at step " + std::to_string(first_learning) +
+          " started before the paced steps");
     }
-    start_ms.push_back(ms[first_learning - fit_delay]);
-    take_up_ms.push_back(ms[first_learning]);
-    worst_ms.push_back(*std::max_element(ms.begin() + kFirstPaced, ms.end()));
+    start_ms.push_back(steps[fit_start].ms);
+    take_up_ms.push_back(steps[first_learning].ms);
+    double worst = 0.0;
+    for (int t = kFirstPaced; t < kSteps; ++t) {
+      worst = std::max(worst, steps[t].ms);
+    }
+    worst_ms.push_back(worst);
   }
   state.counters["fit_start_step_ms"] = Median(start_ms);
   state.counters["take_up_step_ms"] = Median(take_up_ms);

@@ -191,18 +191,9 @@ bool MethodSettings::IsValid(std::string* error) const {
   NlpSolverOptions solver_options;
   solver_options.sqp_qp_solver = sqp_qp_solver;
   if (!solver_options.IsValid(&why)) return fail("sqp_qp_solver: " + why);
-  if (fit_delay < 0) {
-    return fail("fit_delay must be >= 0, got " + std::to_string(fit_delay));
-  }
-  if (refit_every < 0) {
-    return fail("refit_every must be >= 0, got " + std::to_string(refit_every));
-  }
-  if (refit_every > 0 && fit_delay >= refit_every) {
-    return fail("fit_delay (" + std::to_string(fit_delay) +
-                ") must be below refit_every (" + std::to_string(refit_every) +
-                ")");
-  }
-  return true;
+  // The controller's own check, whose message begins with the field's name.
+  return MpcController::Options::IsValidFitSchedule(fit_delay, refit_every,
+                                                    error);
 }
 
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,

@@ -90,13 +90,8 @@ bool MpcController::Options::IsValid(std::string* error) const {
   };
   if (window < 2)
     return fail("window (M) must be >= 2, got " + std::to_string(window));
-  if (refit_every < 0) return fail("refit_every must be >= 0");
-  if (fit_delay < 0) return fail("fit_delay must be >= 0");
-  if (refit_every > 0 && fit_delay >= refit_every) {
-    return fail("fit_delay (" + std::to_string(fit_delay) +
-                ") must be below refit_every (" + std::to_string(refit_every) +
-                "): a fit must be taken up before the next one starts");
-  }
+  std::string why;
+  if (!IsValidFitSchedule(fit_delay, refit_every, &why)) return fail(why);
   if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
   if (fallback_plan_stages < 0)
     return fail("fallback_plan_stages must be >= 0");
@@ -105,6 +100,26 @@ bool MpcController::Options::IsValid(std::string* error) const {
       !nominal.IsValid(error) || !ego_gp.IsValid(error) ||
       !obstacle_gp.IsValid(error)) {
     return false;
+  }
+  return true;
+}
+
+bool MpcController::Options::IsValidFitSchedule(int fit_delay, int refit_every,
+                                                std::string* error) {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (refit_every < 0) {
+    return fail("refit_every must be >= 0, got " + std::to_string(refit_every));
+  }
+  if (fit_delay < 0) {
+    return fail("fit_delay must be >= 0, got " + std::to_string(fit_delay));
+  }
+  if (refit_every > 0 && fit_delay >= refit_every) {
+    return fail("fit_delay (" + std::to_string(fit_delay) +
+                ") must be below refit_every (" + std::to_string(refit_every) +
+                "): a fit must be taken up before the next one starts");
   }
   return true;
 }
@@ -281,14 +296,19 @@ void MpcController::Learn(const std::vector<Observation>& history,
   }
   if (!ok) {
     // Fall back to a full refit at the current hyperparameters.
-    if (report)
-      report->message +=
-          "window update failed (" + r.message + "), refitting; ";
-    std::string message;
-    learning_active_ = FitModels(CurrentWindows(), false, ego_gp_.get(),
-                                 obstacle_gps_, &message);
-    if (report) report->message += message;
+    learning_active_ =
+        RefitAfterFailedSlide(r.message, ego_gp_.get(), obstacle_gps_, report);
   }
+}
+
+bool MpcController::RefitAfterFailedSlide(
+    const std::string& why, GpResidualModel* ego,
+    const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
+    StageReport* report) const {
+  std::string message = "window update failed (" + why + "), refitting; ";
+  const bool ok = FitModels(CurrentWindows(), false, ego, obstacles, &message);
+  if (report) report->message += message;
+  return ok;
 }
 
 MpcController::Windows MpcController::CurrentWindows() const {
@@ -377,18 +397,10 @@ bool MpcController::FinishPendingFit(bool windows_full, StageReport* report) {
                                        obs_targets_[j][i].data(), &r);
     }
   }
-  if (!ok) {
-    // As for a failed window update: refit at the learned hyperparameters.
-    if (report) {
-      report->message +=
-          "window update failed (" + r.message + "), refitting; ";
-    }
-    std::string message;
-    if (!FitModels(CurrentWindows(), false, pending->ego.get(),
-                   pending->obstacles, &message)) {
-      if (report) report->message += message;
-      return false;
-    }
+  // As for a failed window update: refit at the learned hyperparameters.
+  if (!ok && !RefitAfterFailedSlide(r.message, pending->ego.get(),
+                                    pending->obstacles, report)) {
+    return false;
   }
   ego_gp_ = std::move(pending->ego);
   obstacle_gps_ = std::move(pending->obstacles);

@@ -97,6 +97,11 @@ class MpcController final : public Controller {
     GpResidualModel::Options ego_gp;
     GpTransitionModel::Options obstacle_gp;
     bool IsValid(std::string* error) const;
+    // The part of IsValid that checks fit_delay and refit_every, with a
+    // message that begins with the field's name (MethodSettings makes it
+    // too).
+    static bool IsValidFitSchedule(int fit_delay, int refit_every,
+                                   std::string* error);
     static NlpSolverOptions DefaultSolverOptions();
   };
 
@@ -138,6 +143,12 @@ class MpcController final : public Controller {
       const Windows& windows, bool learn_hyperparameters, GpResidualModel* ego,
       const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
       std::string* message);
+  // After a window update that failed (why): refits the models to the
+  // current windows at their hyperparameters; the report says both.
+  bool RefitAfterFailedSlide(
+      const std::string& why, GpResidualModel* ego,
+      const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
+      StageReport* report) const;
   void StartPendingFit(StageReport* report);
   // Waits for the pending fit and, unless it failed or the windows were
   // reset since it started (or are not full), takes its models, slid by the
