@@ -327,6 +327,8 @@ void RunSettingsToJson(const AblationReport& report, Json* j) {
   (*j)["stop_on_collision"] = report.stop_on_collision;
   const MethodSettings& m = report.method_settings;
   (*j)["min_lengthscale"] = m.min_lengthscale;
+  (*j)["ego_features"] = m.ego_features;
+  (*j)["obstacle_features"] = m.obstacle_features;
   (*j)["epsilon"] = m.epsilon;
   (*j)["theta"] = m.theta;
   CeresToJson(m.ceres, j);
@@ -334,6 +336,7 @@ void RunSettingsToJson(const AblationReport& report, Json* j) {
   (*j)["shift_multipliers"] = m.shift_multipliers;
   (*j)["fit_delay"] = m.fit_delay;
   (*j)["refit_every"] = m.refit_every;
+  (*j)["refit_models"] = m.refit_models;
 }
 
 // The defaults for keys that files written before them do not have.
@@ -354,6 +357,9 @@ MethodSettings MethodSettingsFromJson(const Json& c) {
   const MethodSettings defaults;
   MethodSettings m;
   m.min_lengthscale = c.value("min_lengthscale", defaults.min_lengthscale);
+  m.ego_features = c.value("ego_features", defaults.ego_features);
+  m.obstacle_features =
+      c.value("obstacle_features", defaults.obstacle_features);
   m.epsilon = c.value("epsilon", defaults.epsilon);
   m.theta = c.value("theta", defaults.theta);
   m.ceres = CeresFromJson(c);
@@ -363,6 +369,7 @@ MethodSettings MethodSettingsFromJson(const Json& c) {
       c.value("shift_multipliers", defaults.shift_multipliers);
   m.fit_delay = c.value("fit_delay", defaults.fit_delay);
   m.refit_every = c.value("refit_every", defaults.refit_every);
+  m.refit_models = c.value("refit_models", defaults.refit_models);
   return m;
 }
 
@@ -393,6 +400,12 @@ std::string DescribeMethodSettings(const MethodSettings& m) {
   if (m.min_lengthscale > 0.0) {
     os << ", GP lengthscales >= " << m.min_lengthscale;
   }
+  if (m.ego_features != defaults.ego_features) {
+    os << ", ego GP features " << m.ego_features;
+  }
+  if (m.obstacle_features != defaults.obstacle_features) {
+    os << ", obstacle GP features " << m.obstacle_features;
+  }
   if (m.epsilon != defaults.epsilon) os << ", epsilon " << m.epsilon;
   if (m.theta != defaults.theta) os << ", theta " << m.theta;
   os << DescribeCeres(m.ceres);
@@ -406,6 +419,9 @@ std::string DescribeMethodSettings(const MethodSettings& m) {
   }
   if (m.refit_every > 0) {
     os << ", hyperparameters refitted every " << m.refit_every << " stages";
+    if (m.refit_models != defaults.refit_models) {
+      os << " (the " << m.refit_models << " only)";
+    }
   }
   return os.str();
 }
@@ -483,6 +499,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "trajectories",
       "shard",
       "min_lengthscale",
+      "ego_features",
+      "obstacle_features",
       "epsilon",
       "theta",
       "ceres_line_search_interpolation",
@@ -490,7 +508,8 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       "ceres_linear_solver",
       "sqp_qp_solver",
       "fit_delay",
-      "refit_every"};
+      "refit_every",
+      "refit_models"};
   // The Ceres settings named by string, each flag with its field.
   static const std::map<std::string, std::string CeresSettings::*> kCeresNames =
       {{"ceres_line_search_interpolation",
@@ -600,6 +619,13 @@ bool ParseAblationFlags(const std::vector<std::string>& args,
       if (!ParseDoubleFlag(name, value, &o.method_settings.min_lengthscale,
                            err))
         return false;
+    } else if (name == "refit_models") {
+      o.method_settings.refit_models = value;
+    } else if (name == "ego_features" || name == "obstacle_features") {
+      // Checked with the other settings (MethodSettings::IsValid, whose
+      // message names the field) before any job starts.
+      (name == "ego_features" ? o.method_settings.ego_features
+                              : o.method_settings.obstacle_features) = value;
     } else if (name == "epsilon") {
       if (!ParseDoubleFlag(name, value, &o.method_settings.epsilon, err))
         return false;
@@ -692,6 +718,12 @@ prints per-method statistics in the style of the paper's Table I.
   --stop_on_collision        end a run at its first collision
   --min_lengthscale=X        floor on the learned GPs' lengthscales
                              (standardised units; default 0: none)
+  --ego_features=NAME        feature map of the ego residual GP (default
+                             identity, the paper's [x, y, phi, v, a, delta];
+                             ego_position_free, ego_heading_trig: a study)
+  --obstacle_features=NAME   feature map of the obstacle GPs (default
+                             obstacle_xyv, the paper's [x, y, v];
+                             obstacle_heading_trig: a study)
   --epsilon=X                the risk measures' confidence level, in (0, 1)
                              (default 0.95, the presets'; a study)
   --theta=X                  the Wasserstein radius of the DR measures, >= 0
@@ -726,6 +758,9 @@ prints per-method statistics in the style of the paper's Table I.
                              after the first fit (default 0, the presets'
                              and the paper's: one fit; R > --fit_delay; a
                              study)
+  --refit_models=all|ego|obstacles
+                             which models those refits learn anew (default
+                             all; the others keep their first fit: a study)
   --format=markdown|json|csv output format (default markdown)
   --output=FILE              write to FILE (default standard output)
   --trajectories=DIR         per-run JSON lines logs DIR/<method>_seed<k>.jsonl

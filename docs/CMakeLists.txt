@@ -63,6 +63,24 @@ if(BUILD_TESTING)
                          LABELS docs)
   endif()
 
+  # What the learned models believe along a closed loop (docs/learning.md,
+  # "Inspecting the learned models"); it takes the ablation's flags.
+  if(BUILD_BENCHMARKS)
+    add_executable(docs_inspect_learned_models
+                   examples/inspect_learned_models.cc)
+    target_link_libraries(docs_inspect_learned_models PRIVATE
+                          riskmpc_ablation)
+    target_compile_options(docs_inspect_learned_models PRIVATE
+                           ${RISKMPC_WARNINGS})
+    # The windows fill at stage 50: the fit's hyperparameters are printed
+    # there, and the means cover the learned stages 50 to 59.
+    add_test(NAME docs_inspect_learned_models
+             COMMAND docs_inspect_learned_models --methods=dr-ut-mpc@sqp:2
+                     --steps=60 --every=5 --from=50)
+    set_tests_properties(docs_inspect_learned_models PROPERTIES LABELS docs
+      PASS_REGULAR_EXPRESSION "stage 50: hyperparameters.*mean over 10 learned stages from 50")
+  endif()
+
   # Tutorial 4: a tiny ablation with trajectory logs, plotted. Skipped (77)
   # when Debian's matplotlib is missing.
   if(BUILD_BENCHMARKS)

@@ -35,6 +35,10 @@ def ablation_flags(published):
         flags.append("--stop_on_collision")
     if published.get("min_lengthscale", 0.0):
         flags.append(f"--min_lengthscale={published['min_lengthscale']!r}")
+    for key, default in (("ego_features", "identity"),
+                         ("obstacle_features", "obstacle_xyv")):
+        if published.get(key, default) != default:
+            flags.append(f"--{key}={published[key]}")
     # Files without the keys used the presets' values, the defaults.
     for key in ("epsilon", "theta"):
         if key in published:
@@ -58,6 +62,8 @@ def ablation_flags(published):
     for key in ("fit_delay", "refit_every"):
         if published.get(key, 0):
             flags.append(f"--{key}={published[key]}")
+    if published.get("refit_models", "all") != "all":
+        flags.append(f"--refit_models={published['refit_models']}")
     return flags
 
 

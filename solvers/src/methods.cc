@@ -5,6 +5,8 @@
 #include <sstream>
 
 #include "riskmpc/core/path_follower.h"
+#include "riskmpc/learning/gp_residual_model.h"
+#include "riskmpc/learning/gp_transition_model.h"
 #include "riskmpc/propagation/propagator.h"
 #include "riskmpc/risk/risk_measure.h"
 #include "riskmpc/solvers/mpc_controller.h"
@@ -187,13 +189,20 @@ bool MethodSettings::IsValid(std::string* error) const {
     return fail("min_lengthscale must be finite and >= 0, got " +
                 std::to_string(min_lengthscale));
   }
+  // The models' own checks know the names and which inputs each map takes.
+  GpResidualModel::Options ego;
+  ego.feature_map = ego_features;
+  if (!ego.IsValid(&why)) return fail("ego_features: " + why);
+  GpTransitionModel::Options obstacle;
+  obstacle.feature_map = obstacle_features;
+  if (!obstacle.IsValid(&why)) return fail("obstacle_features: " + why);
   if (!ceres.IsValid(&why)) return fail("ceres: " + why);
   NlpSolverOptions solver_options;
   solver_options.sqp_qp_solver = sqp_qp_solver;
   if (!solver_options.IsValid(&why)) return fail("sqp_qp_solver: " + why);
   // The controller's own check, whose message begins with the field's name.
   return MpcController::Options::IsValidFitSchedule(fit_delay, refit_every,
-                                                    error);
+                                                    refit_models, error);
 }
 
 std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
@@ -213,7 +222,10 @@ std::unique_ptr<Controller> CreateController(const MethodSpec& spec,
   o.shift_multipliers = settings.shift_multipliers;
   o.fit_delay = settings.fit_delay;
   o.refit_every = settings.refit_every;
+  o.refit_models = settings.refit_models;
   o.learning = spec.learning;
+  o.ego_gp.feature_map = settings.ego_features;
+  o.obstacle_gp.feature_map = settings.obstacle_features;
   o.ego_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
   o.obstacle_gp.hyperparameter_fit.min_lengthscale = settings.min_lengthscale;
   o.ego_gp.hyperparameter_fit.num_threads = spec.learning_threads;

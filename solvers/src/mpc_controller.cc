@@ -63,6 +63,7 @@ struct MpcController::PendingFit {
   std::unique_ptr<GpResidualModel> ego;
   std::vector<std::unique_ptr<GpTransitionModel>> obstacles;
   std::string message;  // why the fit failed, as FitModels writes it
+  std::string models;   // what it learns (FitModels' `models`)
   int stages_left = 0;
   bool stale = false;  // a window was reset after the fit started
   std::future<bool> fitted;
@@ -91,7 +92,9 @@ bool MpcController::Options::IsValid(std::string* error) const {
   if (window < 2)
     return fail("window (M) must be >= 2, got " + std::to_string(window));
   std::string why;
-  if (!IsValidFitSchedule(fit_delay, refit_every, &why)) return fail(why);
+  if (!IsValidFitSchedule(fit_delay, refit_every, refit_models, &why)) {
+    return fail(why);
+  }
   if (!(accept_violation >= 0.0)) return fail("accept_violation must be >= 0");
   if (fallback_plan_stages < 0)
     return fail("fallback_plan_stages must be >= 0");
@@ -105,6 +108,7 @@ bool MpcController::Options::IsValid(std::string* error) const {
 }
 
 bool MpcController::Options::IsValidFitSchedule(int fit_delay, int refit_every,
+                                                const std::string& refit_models,
                                                 std::string* error) {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;
@@ -120,6 +124,11 @@ bool MpcController::Options::IsValidFitSchedule(int fit_delay, int refit_every,
     return fail("fit_delay (" + std::to_string(fit_delay) +
                 ") must be below refit_every (" + std::to_string(refit_every) +
                 "): a fit must be taken up before the next one starts");
+  }
+  if (refit_models != "all" && refit_models != "ego" &&
+      refit_models != "obstacles") {
+    return fail("refit_models must be all, ego or obstacles, got \"" +
+                refit_models + "\"");
   }
   return true;
 }
@@ -262,11 +271,18 @@ void MpcController::Learn(const std::vector<Observation>& history,
         return static_cast<int>(d.size()) == M;
       });
   if (full) ++stages_since_fit_;
+  // The models a fit taken up or run at this stage leaves out slide on, as
+  // they would with one fit; those it learned hold this stage's transition.
+  bool slide_ego = true, slide_obstacles = true;
   // A fit that ran in the background is taken up at its stage, after the
   // windows took this stage's transition.
-  if (pending_fit_ && --pending_fit_->stages_left <= 0 &&
-      FinishPendingFit(full, report)) {
-    return;
+  if (pending_fit_ && --pending_fit_->stages_left <= 0) {
+    const std::string models = pending_fit_->models;
+    if (FinishPendingFit(full, report)) {
+      if (models == "all") return;
+      slide_ego = models == "obstacles";
+      slide_obstacles = models == "ego";
+    }
   }
   if (!full) return;
 
@@ -276,20 +292,24 @@ void MpcController::Learn(const std::vector<Observation>& history,
     // First fill (or a scheduled refit): learn the hyperparameters.
     stages_since_fit_ = 0;
     if (options_.fit_delay == 0) {
+      const std::string models = ModelsToFit();
       std::string message;
-      learning_active_ = FitModels(CurrentWindows(), true, ego_gp_.get(),
-                                   obstacle_gps_, &message);
+      learning_active_ = FitModels(CurrentWindows(), true, models,
+                                   ego_gp_.get(), obstacle_gps_, &message);
       if (report) report->message += message;
-      return;
+      if (!learning_active_ || models == "all") return;
+      slide_ego = models == "obstacles";
+      slide_obstacles = models == "ego";
+    } else {
+      StartPendingFit(report);
     }
-    StartPendingFit(report);
   }
   // Before the first fit is taken up there is nothing to slide.
   if (!learning_active_) return;
-  // Slide both windows by the newest transition (O(M^2) each).
+  // Slide the windows by the newest transition (O(M^2) each).
   GpFitReport r;
-  bool ok = ego_gp_->Push(xu.data(), g.data(), &r);
-  for (size_t j = 0; ok && j < nobs; ++j) {
+  bool ok = !slide_ego || ego_gp_->Push(xu.data(), g.data(), &r);
+  for (size_t j = 0; ok && slide_obstacles && j < nobs; ++j) {
     if (!pushed_obstacle[j]) continue;
     ok = obstacle_gps_[j]->Push(obs_inputs_[j].back().data(),
                                 obs_targets_[j].back().data(), &r);
@@ -301,12 +321,19 @@ void MpcController::Learn(const std::vector<Observation>& history,
   }
 }
 
+std::string MpcController::ModelsToFit() const {
+  // The first fit (or the one after the windows were reset) learns every
+  // model; a scheduled refit the ones the options name.
+  return learning_active_ ? options_.refit_models : "all";
+}
+
 bool MpcController::RefitAfterFailedSlide(
     const std::string& why, GpResidualModel* ego,
     const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
     StageReport* report) const {
   std::string message = "window update failed (" + why + "), refitting; ";
-  const bool ok = FitModels(CurrentWindows(), false, ego, obstacles, &message);
+  const bool ok =
+      FitModels(CurrentWindows(), false, "all", ego, obstacles, &message);
   if (report) report->message += message;
   return ok;
 }
@@ -334,15 +361,17 @@ MpcController::Windows MpcController::CurrentWindows() const {
 }
 
 bool MpcController::FitModels(
-    const Windows& windows, bool learn_hyperparameters, GpResidualModel* ego,
+    const Windows& windows, bool learn_hyperparameters,
+    const std::string& models, GpResidualModel* ego,
     const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
     std::string* message) {
   GpFitReport r;
-  if (!ego->Fit(windows.ego, learn_hyperparameters, &r)) {
+  if (models != "obstacles" &&
+      !ego->Fit(windows.ego, learn_hyperparameters, &r)) {
     *message += "ego GP fit failed: " + r.message + "; ";
     return false;
   }
-  for (size_t j = 0; j < obstacles.size(); ++j) {
+  for (size_t j = 0; models != "ego" && j < obstacles.size(); ++j) {
     if (!obstacles[j]->Fit(windows.obstacles[j], learn_hyperparameters, &r)) {
       *message += "obstacle GP fit failed: " + r.message + "; ";
       return false;
@@ -356,9 +385,11 @@ void MpcController::StartPendingFit(StageReport* report) {
   pending->ego = ego_gp_->Clone();
   for (const auto& m : obstacle_gps_) pending->obstacles.push_back(m->Clone());
   pending->stages_left = options_.fit_delay;
+  pending->models = ModelsToFit();
   PendingFit* p = pending.get();
   auto fit = [p, windows = CurrentWindows()] {
-    return FitModels(windows, true, p->ego.get(), p->obstacles, &p->message);
+    return FitModels(windows, true, p->models, p->ego.get(), p->obstacles,
+                     &p->message);
   };
   try {
     pending->fitted = std::async(std::launch::async, std::move(fit));
@@ -386,12 +417,17 @@ bool MpcController::FinishPendingFit(bool windows_full, StageReport* report) {
   // up the same, to the bit, on the same history.
   const int M = options_.window;
   const int first = M - std::min(options_.fit_delay, M);
+  // Only the models it learned are taken up; the others in use have slid
+  // all along.
+  const bool take_ego = pending->models != "obstacles";
+  const bool take_obstacles = pending->models != "ego";
   GpFitReport r;
   bool ok = true;
-  for (int i = first; ok && i < M; ++i) {
+  for (int i = first; ok && take_ego && i < M; ++i) {
     ok = pending->ego->Push(ego_inputs_[i].data(), ego_targets_[i].data(), &r);
   }
-  for (size_t j = 0; ok && j < pending->obstacles.size(); ++j) {
+  for (size_t j = 0; ok && take_obstacles && j < pending->obstacles.size();
+       ++j) {
     for (int i = first; ok && i < M; ++i) {
       ok = pending->obstacles[j]->Push(obs_inputs_[j][i].data(),
                                        obs_targets_[j][i].data(), &r);
@@ -402,8 +438,8 @@ bool MpcController::FinishPendingFit(bool windows_full, StageReport* report) {
                                     pending->obstacles, report)) {
     return false;
   }
-  ego_gp_ = std::move(pending->ego);
-  obstacle_gps_ = std::move(pending->obstacles);
+  if (take_ego) ego_gp_ = std::move(pending->ego);
+  if (take_obstacles) obstacle_gps_ = std::move(pending->obstacles);
   learning_active_ = true;
   return true;
 }

@@ -149,6 +149,17 @@ TEST(ParseAblationFlags, HasThePaperExperimentAsDefaults) {
   EXPECT_EQ(o.method_settings.refit_every, MethodSettings().refit_every);
   EXPECT_EQ(o.method_settings.refit_every,
             MpcController::Options().refit_every);
+  EXPECT_EQ(o.method_settings.refit_models, "all");
+  EXPECT_EQ(o.method_settings.refit_models,
+            MpcController::Options().refit_models);
+  // The paper's features: the ego residual over all six inputs, the
+  // obstacles over [x, y, v].
+  EXPECT_EQ(o.method_settings.ego_features, "identity");
+  EXPECT_EQ(o.method_settings.ego_features,
+            GpResidualModel::Options().feature_map);
+  EXPECT_EQ(o.method_settings.obstacle_features, "obstacle_xyv");
+  EXPECT_EQ(o.method_settings.obstacle_features,
+            GpTransitionModel::Options().feature_map);
 }
 
 TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
@@ -181,7 +192,12 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
                                   "--shift_multipliers",
                                   "--fit_delay",
                                   "4",
-                                  "--refit_every=30"},
+                                  "--refit_every=30",
+                                  "--refit_models",
+                                  "obstacles",
+                                  "--ego_features=ego_heading_trig",
+                                  "--obstacle_features",
+                                  "obstacle_heading_trig"},
                                  &o, &error))
       << error;
   EXPECT_EQ(o.scenario, "highway_cut_in");
@@ -207,6 +223,9 @@ TEST(ParseAblationFlags, ReadsEveryFlagInBothForms) {
   EXPECT_TRUE(o.method_settings.shift_multipliers);
   EXPECT_EQ(o.method_settings.fit_delay, 4);
   EXPECT_EQ(o.method_settings.refit_every, 30);
+  EXPECT_EQ(o.method_settings.refit_models, "obstacles");
+  EXPECT_EQ(o.method_settings.ego_features, "ego_heading_trig");
+  EXPECT_EQ(o.method_settings.obstacle_features, "obstacle_heading_trig");
 }
 
 TEST(ParseAblationFlags, ReadsTheRiskParameters) {
@@ -281,6 +300,13 @@ TEST(ParseAblationFlags, RejectsBadInputWithAMessageNamingTheFlag) {
       {{"--ceres_linear_solver"}, "--ceres_linear_solver"},
       {{"--sqp_qp_solver=simplex"}, "--sqp_qp_solver"},
       {{"--sqp_qp_solver="}, "--sqp_qp_solver"},
+      {{"--refit_every=10", "--refit_models=obstacle"}, "--refit_models"},
+      {{"--refit_models="}, "--refit_models"},
+      {{"--ego_features=pca"}, "--ego_features"},
+      // Maps that take the other model's inputs.
+      {{"--ego_features=obstacle_xyv"}, "--ego_features"},
+      {{"--obstacle_features=ego_position_free"}, "--obstacle_features"},
+      {{"--obstacle_features"}, "--obstacle_features"},
       {{"--methods=a,,b"}, "--methods"},
       {{"--methods=a,a"}, "--methods"},
       {{"--frobnicate=1"}, "--frobnicate"},
@@ -500,23 +526,28 @@ TEST(ReportToMarkdown, NamesEveryOtherStudySettingInTheHeading) {
       presets.substr(0, presets.find(heading_end));
   const std::vector<std::string> phrases = {
       ", GP lengthscales >= 0.5",
+      ", ego GP features ego_position_free",
+      ", obstacle GP features obstacle_heading_trig",
       ", epsilon 0.9",
       ", theta 2",
       ", sqp's QP solver interior_point",
       ", multipliers shifted by one stage",
       ", hyperparameter fits in the background, taken up 5 stages on",
-      ", hyperparameters refitted every 40 stages"};
+      ", hyperparameters refitted every 40 stages (the ego only)"};
   for (const std::string& phrase : phrases) {
     EXPECT_EQ(presets.find(phrase), std::string::npos) << phrase;
   }
   MethodSettings& m = report.method_settings;
   m.min_lengthscale = 0.5;
+  m.ego_features = "ego_position_free";
+  m.obstacle_features = "obstacle_heading_trig";
   m.epsilon = 0.9;
   m.theta = 2.0;
   m.sqp_qp_solver = "interior_point";
   m.shift_multipliers = true;
   m.fit_delay = 5;
   m.refit_every = 40;
+  m.refit_models = "ego";
   const std::string study = ReportToMarkdown(report, true);
   // In this order, right after the presets' heading, and nowhere else.
   std::string expected = presets_heading;
@@ -783,6 +814,43 @@ TEST(MergeShardFiles, RejectsIncompleteDuplicatedOrMismatchedShards) {
                               {"old0.json", "old1.json"}, &report, &error))
       << error;
   EXPECT_EQ(report.method_settings.refit_every, 0);
+  // And for which models refit; shards before the key refitted all.
+  const std::string e1 = TempPath("refit_ego1.json");
+  ASSERT_EQ(RunMain(With(args, {"--refit_every=9", "--refit_models=ego",
+                                "--shard=1/2", "--output=" + e1}))
+                .code,
+            0);
+  const std::string r0 = TempPath("refit0.json");
+  ASSERT_EQ(
+      RunMain(With(args, {"--refit_every=9", "--shard=0/2", "--output=" + r0}))
+          .code,
+      0);
+  ASSERT_TRUE(MergeShardFiles({r0, r1}, &report, &error)) << error;
+  EXPECT_FALSE(MergeShardFiles({r0, e1}, &report, &error));
+  EXPECT_NE(error.find("refit_models"), std::string::npos) << error;
+  report = AblationReport();
+  report.method_settings.refit_models = "ego";
+  ASSERT_TRUE(MergeShardTexts(without({"refit_models"}),
+                              {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_EQ(report.method_settings.refit_models, "all");
+  // And for the feature maps; shards before the keys used the paper's.
+  const std::string f1 = TempPath("features1.json");
+  ASSERT_EQ(RunMain(With(args, {"--ego_features=ego_position_free",
+                                "--obstacle_features=obstacle_heading_trig",
+                                "--shard=1/2", "--output=" + f1}))
+                .code,
+            0);
+  EXPECT_FALSE(MergeShardFiles({s0, f1}, &report, &error));
+  EXPECT_NE(error.find("features"), std::string::npos) << error;
+  report = AblationReport();
+  report.method_settings.ego_features = "ego_position_free";
+  report.method_settings.obstacle_features = "obstacle_heading_trig";
+  ASSERT_TRUE(MergeShardTexts(without({"ego_features", "obstacle_features"}),
+                              {"old0.json", "old1.json"}, &report, &error))
+      << error;
+  EXPECT_EQ(report.method_settings.ego_features, "identity");
+  EXPECT_EQ(report.method_settings.obstacle_features, "obstacle_xyv");
   EXPECT_FALSE(
       MergeShardTexts({"{\"format\": 3}"}, {"bad.json"}, &report, &error));
   EXPECT_NE(error.find("bad.json"), std::string::npos) << error;

@@ -318,6 +318,45 @@ TEST(Methods, GivesTheControllerTheIterationBudget) {
   EXPECT_LE(most[1], 6);
 }
 
+// The settings' feature maps reach the learned models: without the position
+// the ego residual's GP sees 4 features, not the paper's 6, and the
+// obstacles' GPs see [cos phi, sin phi, v] of the states they were fitted to.
+TEST(Methods, GivesTheLearnedModelsTheFeatureMapsOfTheSettings) {
+  const Scenario s = Load("intersection_left_turn");
+  std::string error;
+  for (const bool study : {false, true}) {
+    MethodSpec spec;
+    ASSERT_TRUE(ParseMethod("dr-ut-mpc@sqp:2", &spec, &error)) << error;
+    if (study) {
+      spec.settings.ego_features = "ego_position_free";
+      spec.settings.obstacle_features = "obstacle_heading_trig";
+    }
+    auto controller = CreateController(spec, &error);
+    ASSERT_NE(controller, nullptr) << error;
+    auto* mpc = dynamic_cast<MpcController*>(controller.get());
+    ASSERT_NE(mpc, nullptr);
+    ASSERT_TRUE(controller->Reset(s, &error)) << error;
+    Simulator sim(s, 0);
+    std::vector<Observation> history;
+    while (!mpc->learning_active() && history.size() < 60) {
+      history.push_back(sim.Observe());
+      StageReport report;
+      sim.Step(controller->Compute(history, &report));
+    }
+    ASSERT_TRUE(mpc->learning_active());
+    EXPECT_EQ(mpc->ego_model()->gp().NumInputs(), study ? 4 : 6);
+    // The newest obstacle input: the state before the newest observation.
+    const GaussianProcess& gp = mpc->obstacle_model(0).gp();
+    ASSERT_EQ(gp.NumInputs(), 3);
+    const ObstacleState& xi = history[history.size() - 2].obstacles[0];
+    const Eigen::Vector3d expected =
+        study ? Eigen::Vector3d(std::cos(xi[2]), std::sin(xi[2]), xi[3])
+              : Eigen::Vector3d(xi[0], xi[1], xi[3]);
+    const Eigen::VectorXd newest = gp.Inputs().bottomRows(1).transpose();
+    EXPECT_LT((newest - expected).norm(), 1e-12) << newest.transpose();
+  }
+}
+
 // The hyperparameter fits at the window fill (step 50) on three threads: the
 // same inputs to the bit as on one, over the fill and the stages after it.
 TEST(Methods, GivesTheSameClosedLoopForAnyNumberOfLearningThreads) {
@@ -420,24 +459,30 @@ TEST(Methods, RejectsAnUnknownCeresSettingNamingTheField) {
 TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
   const std::vector<
       std::pair<std::function<void(MethodSettings*)>, std::string>>
-      cases = {{[](MethodSettings* m) { m->epsilon = 1.0; }, "epsilon: "},
-               {[](MethodSettings* m) { m->epsilon = NAN; }, "epsilon: "},
-               {[](MethodSettings* m) { m->theta = -0.5; }, "theta: "},
-               {[](MethodSettings* m) { m->min_lengthscale = -1.0; },
-                "min_lengthscale "},
-               {[](MethodSettings* m) { m->min_lengthscale = INFINITY; },
-                "min_lengthscale "},
-               {[](MethodSettings* m) { m->ceres.trust_region = "newton"; },
-                "ceres: "},
-               {[](MethodSettings* m) { m->sqp_qp_solver = "simplex"; },
-                "sqp_qp_solver: "},
-               {[](MethodSettings* m) { m->fit_delay = -2; }, "fit_delay "},
-               {[](MethodSettings* m) { m->refit_every = -1; }, "refit_every "},
-               {[](MethodSettings* m) {
-                  m->refit_every = 4;
-                  m->fit_delay = 4;
-                },
-                "fit_delay (4) must be below refit_every (4)"}};
+      cases = {
+          {[](MethodSettings* m) { m->epsilon = 1.0; }, "epsilon: "},
+          {[](MethodSettings* m) { m->epsilon = NAN; }, "epsilon: "},
+          {[](MethodSettings* m) { m->theta = -0.5; }, "theta: "},
+          {[](MethodSettings* m) { m->min_lengthscale = -1.0; },
+           "min_lengthscale "},
+          {[](MethodSettings* m) { m->min_lengthscale = INFINITY; },
+           "min_lengthscale "},
+          {[](MethodSettings* m) { m->ceres.trust_region = "newton"; },
+           "ceres: "},
+          {[](MethodSettings* m) { m->sqp_qp_solver = "simplex"; },
+           "sqp_qp_solver: "},
+          {[](MethodSettings* m) { m->fit_delay = -2; }, "fit_delay "},
+          {[](MethodSettings* m) { m->refit_every = -1; }, "refit_every "},
+          {[](MethodSettings* m) { m->refit_models = "map"; }, "refit_models "},
+          {[](MethodSettings* m) { m->ego_features = "obstacle_xyv"; },
+           "ego_features: "},
+          {[](MethodSettings* m) { m->obstacle_features = "none"; },
+           "obstacle_features: "},
+          {[](MethodSettings* m) {
+             m->refit_every = 4;
+             m->fit_delay = 4;
+           },
+           "fit_delay (4) must be below refit_every (4)"}};
   std::string error;
   EXPECT_TRUE(MethodSettings().IsValid(&error)) << error;
   MethodSettings study;  // every field away from its default, all valid
@@ -449,6 +494,9 @@ TEST(Methods, ChecksEverySettingOfAStudyAndNamesItFirst) {
   study.shift_multipliers = true;
   study.fit_delay = 3;
   study.refit_every = 4;
+  study.refit_models = "obstacles";
+  study.ego_features = "ego_position_free";
+  study.obstacle_features = "obstacle_heading_trig";
   EXPECT_TRUE(study.IsValid(&error)) << error;
   for (const auto& [change, prefix] : cases) {
     MethodSpec spec;
@@ -570,11 +618,10 @@ Eigen::VectorXd LogHyperparameters(const GaussianProcess& gp) {
 }
 
 // Whether two controllers' learned models hold the same hyperparameters and
-// predict the same, to the bit, at the ego's state and input and at the
-// obstacles' states.
-void ExpectSameModels(const MpcController& a, const MpcController& b,
-                      const Observation& obs) {
-  ASSERT_EQ(a.num_obstacle_models(), b.num_obstacle_models());
+// predict the same, to the bit: the ego residual at the ego's state and
+// input, the obstacles' at their states.
+void ExpectSameEgoModel(const MpcController& a, const MpcController& b,
+                        const Observation& obs) {
   EXPECT_EQ(LogHyperparameters(a.ego_model()->gp()),
             LogHyperparameters(b.ego_model()->gp()));
   double xu[6];
@@ -588,6 +635,12 @@ void ExpectSameModels(const MpcController& a, const MpcController& b,
     EXPECT_EQ(mean[1][i], mean[0][i]) << "ego output " << i;
     EXPECT_EQ(var[1][i], var[0][i]) << "ego output " << i;
   }
+}
+
+void ExpectSameObstacleModels(const MpcController& a, const MpcController& b,
+                              const Observation& obs) {
+  ASSERT_EQ(a.num_obstacle_models(), b.num_obstacle_models());
+  double mean[2][4], var[2][4];
   for (int j = 0; j < a.num_obstacle_models(); ++j) {
     EXPECT_EQ(LogHyperparameters(a.obstacle_model(j).gp()),
               LogHyperparameters(b.obstacle_model(j).gp()));
@@ -600,6 +653,12 @@ void ExpectSameModels(const MpcController& a, const MpcController& b,
       EXPECT_EQ(var[1][i], var[0][i]) << "obstacle " << j << " output " << i;
     }
   }
+}
+
+void ExpectSameModels(const MpcController& a, const MpcController& b,
+                      const Observation& obs) {
+  ExpectSameEgoModel(a, b, obs);
+  ExpectSameObstacleModels(a, b, obs);
 }
 
 // The oracle of a fit in the background is the same fit within its stage: a
@@ -652,6 +711,63 @@ TEST(MpcController, TakesUpABackgroundFitAtItsStageAsTheFitWithinTheStage) {
     if (fill >= 0 && step > fill + kRefit && step < fill + kRefit + kDelay) {
       EXPECT_EQ(LogHyperparameters(delayed.ego_model()->gp()), first_fit)
           << step;
+    }
+    sim.Step(u);
+  }
+  EXPECT_EQ(fill, kWindow);
+}
+
+// A refit of only the ego residual, or only the obstacles, leaves the other
+// models as the single fit has them: controllers that read the history a
+// single-fit one drives hold, after the refit, its models for what they do
+// not refit, and those of a refit of all for what they do, to the bit;
+// taken up in the background they are those of the refit within its stage.
+TEST(MpcController, RefitsOnlyTheModelsItIsAskedTo) {
+  const Scenario s = Load("intersection_left_turn");
+  constexpr int kWindow = 20, kRefit = 8, kDelay = 3;
+  MpcController::Options o;
+  o.solver = "sqp";
+  o.solver_options.max_iterations = 2;
+  o.window = kWindow;
+  MpcController once(o);
+  o.refit_every = kRefit;
+  MpcController all(o);
+  o.refit_models = "ego";
+  MpcController ego(o);
+  o.fit_delay = kDelay;
+  MpcController ego_delayed(o);
+  o.fit_delay = 0;
+  o.refit_models = "obstacles";
+  MpcController obstacles(o);
+  std::string error;
+  for (MpcController* c : {&once, &all, &ego, &ego_delayed, &obstacles}) {
+    ASSERT_TRUE(c->Reset(s, &error)) << error;
+  }
+  Simulator sim(s, 0);
+  std::vector<Observation> history;
+  int fill = -1;
+  for (int step = 0; step < kWindow + kRefit + kDelay + 2; ++step) {
+    history.push_back(sim.Observe());
+    StageReport report;
+    const Input u = once.Compute(history, &report);
+    for (MpcController* c : {&all, &ego, &ego_delayed, &obstacles}) {
+      ASSERT_TRUE(c->Compute(history, &report).allFinite()) << step;
+    }
+    if (fill < 0 && once.learning_active()) fill = step;
+    const Observation& obs = history.back();
+    if (fill >= 0 && step >= fill + kRefit) {
+      // The refit of all learned new hyperparameters for every model.
+      EXPECT_NE(LogHyperparameters(all.ego_model()->gp()),
+                LogHyperparameters(once.ego_model()->gp()));
+      EXPECT_NE(LogHyperparameters(all.obstacle_model(0).gp()),
+                LogHyperparameters(once.obstacle_model(0).gp()));
+      ExpectSameEgoModel(all, ego, obs);
+      ExpectSameObstacleModels(once, ego, obs);
+      ExpectSameEgoModel(once, obstacles, obs);
+      ExpectSameObstacleModels(all, obstacles, obs);
+    }
+    if (fill >= 0 && step == fill + kRefit + kDelay) {
+      ExpectSameModels(ego, ego_delayed, obs);
     }
     sim.Step(u);
   }
@@ -716,6 +832,22 @@ TEST(MpcControllerOptions, RejectsAFitDelayBelowZeroOrNotBelowTheRefitPeriod) {
       << error;
   o.refit_every = 6;
   EXPECT_TRUE(o.IsValid(&error)) << error;
+}
+
+TEST(MpcControllerOptions, RejectsRefitModelsOtherThanAllEgoOrObstacles) {
+  MpcController::Options o;
+  std::string error;
+  for (const char* models : {"all", "ego", "obstacles"}) {
+    o.refit_models = models;
+    EXPECT_TRUE(o.IsValid(&error)) << models << ": " << error;
+  }
+  for (const char* models : {"", "obstacle", "Ego", "ego,obstacles"}) {
+    o.refit_models = models;
+    EXPECT_FALSE(o.IsValid(&error)) << models;
+    EXPECT_NE(error.find("refit_models must be all, ego or obstacles"),
+              std::string::npos)
+        << error;
+  }
 }
 
 TEST(MpcControllerOptions, RejectsAWindowBelowTwo) {

@@ -55,6 +55,14 @@ struct MethodSettings {
   // Floor on the lengthscales of the learned GPs (ego residual and
   // obstacles), in standardised input units; 0: none (the paper's fit).
   double min_lengthscale = 0.0;
+  // The feature maps of the learned GPs (FeatureMapNames(), learning/
+  // feature_map.h): the ego residual's over [x, y, phi, v, a, delta] and the
+  // obstacles' over [x, y, phi, v]. The presets' are the paper's, "identity"
+  // and "obstacle_xyv", which include where the car is; "ego_position_free"
+  // and "obstacle_heading_trig" leave it out (ablation --ego_features,
+  // --obstacle_features for a study).
+  std::string ego_features = "identity";
+  std::string obstacle_features = "obstacle_xyv";
   CeresSettings ceres;  // ceres_penalty and ceres_al
   // sqp's QP solver (NlpSolverOptions::sqp_qp_solver): the presets'
   // "dual_active_set", or "dual_active_set_cold" or "interior_point" for a
@@ -71,6 +79,10 @@ struct MethodSettings {
   // refits after the first fit (0 in the presets, the paper's: one fit;
   // ablation --refit_every for a study). Above fit_delay when set.
   int refit_every = 0;
+  // MpcController::Options::refit_models: which models those refits learn
+  // anew, "all" (the presets'), "ego" or "obstacles" (ablation
+  // --refit_models for a study).
+  std::string refit_models = "all";
 
   // False for a value out of range or a name the solvers do not know, with
   // a message that begins with the field's name ("epsilon: ...").

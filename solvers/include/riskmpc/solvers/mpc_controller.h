@@ -50,6 +50,12 @@ class MpcController final : public Controller {
     bool learning = true;  // false: nominal model only (Vanilla-MPC)
     int window = 50;       // M, transitions in the GP windows
     int refit_every = 0;   // re-learn hyperparameters every N stages; 0: once
+    // Which models a scheduled refit learns anew: "all" (the default),
+    // "ego" (the ego residual) or "obstacles". The others keep their
+    // hyperparameters and the standardisation of their last fit, and go on
+    // sliding; the first fit learns all. For a study of where refits act
+    // (ablation --refit_models, docs/results.md).
+    std::string refit_models = "all";
     // Stages (those that add a transition to the windows) a hyperparameter
     // fit, at the windows' filling and at each scheduled refit, has on a
     // thread of its own before its result is used.
@@ -97,10 +103,11 @@ class MpcController final : public Controller {
     GpResidualModel::Options ego_gp;
     GpTransitionModel::Options obstacle_gp;
     bool IsValid(std::string* error) const;
-    // The part of IsValid that checks fit_delay and refit_every, with a
-    // message that begins with the field's name (MethodSettings makes it
-    // too).
+    // The part of IsValid that checks fit_delay, refit_every and
+    // refit_models, with a message that begins with the field's name
+    // (MethodSettings makes it too).
     static bool IsValidFitSchedule(int fit_delay, int refit_every,
+                                   const std::string& refit_models,
                                    std::string* error);
     static NlpSolverOptions DefaultSolverOptions();
   };
@@ -137,10 +144,12 @@ class MpcController final : public Controller {
 
   void Learn(const std::vector<Observation>& history, StageReport* report);
   Windows CurrentWindows() const;
-  // Fits ego and obstacles[j] to the windows; on failure appends to
-  // *message why and returns false.
+  // Fits ego and obstacles[j] to the windows, those of them that `models`
+  // names (Options::refit_models' values); on failure appends to *message
+  // why and returns false.
   static bool FitModels(
-      const Windows& windows, bool learn_hyperparameters, GpResidualModel* ego,
+      const Windows& windows, bool learn_hyperparameters,
+      const std::string& models, GpResidualModel* ego,
       const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
       std::string* message);
   // After a window update that failed (why): refits the models to the
@@ -149,6 +158,8 @@ class MpcController final : public Controller {
       const std::string& why, GpResidualModel* ego,
       const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
       StageReport* report) const;
+  // What the next hyperparameter fit learns (FitModels' `models`).
+  std::string ModelsToFit() const;
   void StartPendingFit(StageReport* report);
   // Waits for the pending fit and, unless it failed or the windows were
   // reset since it started (or are not full), takes its models, slid by the
