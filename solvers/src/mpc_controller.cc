@@ -17,6 +17,11 @@ namespace {
 // An obstacle that moves farther than this in one step has jumped (a
 // tracking fault or a new object): its learning window starts again.
 constexpr double kObstacleJump = 10.0;  // [m]
+
+// Whether a fit of `models` (Options::refit_models' values) learns the ego
+// residual, the obstacles.
+bool FitsEgo(const std::string& models) { return models != "obstacles"; }
+bool FitsObstacles(const std::string& models) { return models != "ego"; }
 // Below this speed the car counts as at rest for plan acceptance.
 constexpr double kRestSpeed = 0.1;  // [m/s]
 
@@ -271,17 +276,16 @@ void MpcController::Learn(const std::vector<Observation>& history,
         return static_cast<int>(d.size()) == M;
       });
   if (full) ++stages_since_fit_;
-  // The models a fit taken up or run at this stage leaves out slide on, as
-  // they would with one fit; those it learned hold this stage's transition.
+  // The models a fit taken up or run at this stage learned hold this
+  // stage's transition; those it leaves out slide on, as with one fit.
   bool slide_ego = true, slide_obstacles = true;
   // A fit that ran in the background is taken up at its stage, after the
   // windows took this stage's transition.
   if (pending_fit_ && --pending_fit_->stages_left <= 0) {
     const std::string models = pending_fit_->models;
     if (FinishPendingFit(full, report)) {
-      if (models == "all") return;
-      slide_ego = models == "obstacles";
-      slide_obstacles = models == "ego";
+      slide_ego = !FitsEgo(models);
+      slide_obstacles = !FitsObstacles(models);
     }
   }
   if (!full) return;
@@ -297,9 +301,8 @@ void MpcController::Learn(const std::vector<Observation>& history,
       learning_active_ = FitModels(CurrentWindows(), true, models,
                                    ego_gp_.get(), obstacle_gps_, &message);
       if (report) report->message += message;
-      if (!learning_active_ || models == "all") return;
-      slide_ego = models == "obstacles";
-      slide_obstacles = models == "ego";
+      slide_ego = !FitsEgo(models);
+      slide_obstacles = !FitsObstacles(models);
     } else {
       StartPendingFit(report);
     }
@@ -366,12 +369,11 @@ bool MpcController::FitModels(
     const std::vector<std::unique_ptr<GpTransitionModel>>& obstacles,
     std::string* message) {
   GpFitReport r;
-  if (models != "obstacles" &&
-      !ego->Fit(windows.ego, learn_hyperparameters, &r)) {
+  if (FitsEgo(models) && !ego->Fit(windows.ego, learn_hyperparameters, &r)) {
     *message += "ego GP fit failed: " + r.message + "; ";
     return false;
   }
-  for (size_t j = 0; models != "ego" && j < obstacles.size(); ++j) {
+  for (size_t j = 0; FitsObstacles(models) && j < obstacles.size(); ++j) {
     if (!obstacles[j]->Fit(windows.obstacles[j], learn_hyperparameters, &r)) {
       *message += "obstacle GP fit failed: " + r.message + "; ";
       return false;
@@ -419,8 +421,8 @@ bool MpcController::FinishPendingFit(bool windows_full, StageReport* report) {
   const int first = M - std::min(options_.fit_delay, M);
   // Only the models it learned are taken up; the others in use have slid
   // all along.
-  const bool take_ego = pending->models != "obstacles";
-  const bool take_obstacles = pending->models != "ego";
+  const bool take_ego = FitsEgo(pending->models);
+  const bool take_obstacles = FitsObstacles(pending->models);
   GpFitReport r;
   bool ok = true;
   for (int i = first; ok && take_ego && i < M; ++i) {
